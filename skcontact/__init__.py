@@ -1,0 +1,11 @@
+"""skcontact: learning contact distributions for robot manipulation tasks.
+
+A scikit-learn plugin implementing Kroemer et al., "A Kernel-based Approach to Learning
+Contact Distributions for Robot Manipulation Tasks" (Autonomous Robots, 2018).
+"""
+
+from ._contact_sets import ContactSets
+
+__version__ = "0.1.0.dev0"
+
+__all__ = ["ContactSets", "__version__"]

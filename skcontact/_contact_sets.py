@@ -1,0 +1,794 @@
+"""The ragged contact-set container and the single input-validation entry point."""
+
+from __future__ import annotations
+
+import hashlib
+import numbers
+import threading
+import uuid
+from collections import OrderedDict
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+__all__ = ["ContactSets", "check_contact_sets"]
+
+
+def _new_token():
+    return uuid.uuid4().hex
+
+
+def _derive_token(parent, tag):
+    digest = hashlib.blake2b(digest_size=16)
+    digest.update(str(parent).encode())
+    digest.update(b"\x00")
+    digest.update(str(tag).encode())
+    return digest.hexdigest()
+
+
+class ContactSets:
+    """Ragged collection of contact sets, one set per sample.
+
+    All contacts are packed into one ``(n_contacts_total, d)`` float64 array and a vector of
+    ``n_samples + 1`` offsets, so that set ``i`` is ``points[offsets[i]:offsets[i + 1]]``.
+    Each contact is a row of ``d`` features, e.g. a 3-D position followed by a 3-D surface
+    normal (``d = 6``). Empty sets are allowed.
+
+    Indexing with an integer returns that set as an ``(n_i, d)`` array. Indexing with a slice,
+    an integer array or a boolean mask returns a *view*: a new ``ContactSets`` holding the
+    selected sets that remembers the dataset it came from (:attr:`source`, :attr:`root`) and
+    the global row :attr:`indices` of its sets in it. Because the container exposes
+    ``shape == (n_samples,)``, scikit-learn's cross-validation splitters, ``GridSearchCV``
+    and ``cross_val_score`` hand such views to estimators, which lets kernel transformers
+    reuse Gram matrices computed once for the whole dataset.
+
+    Parameters
+    ----------
+    points : array-like of shape (n_contacts_total, n_features)
+        All contacts, packed set after set.
+    offsets : array-like of int of shape (n_samples + 1,)
+        Start of each set in ``points``; ``offsets[0] == 0``, non-decreasing,
+        ``offsets[-1] == len(points)``.
+    metadata : mapping of str to array-like, default=None
+        Per-sample information indexed together with the sets, each value with
+        ``n_samples`` rows (e.g. ``"origin"`` (n, 3), ``"axis"`` (n, 3),
+        ``"rotation"`` (n, 3, 3)).
+
+    Attributes
+    ----------
+    points : ndarray of shape (n_contacts_total, n_features)
+        Packed contacts (float64, C-contiguous).
+    offsets : ndarray of shape (n_samples + 1,)
+        Set boundaries (int64).
+    metadata : dict of str to ndarray
+        Per-sample metadata.
+    source : str
+        Opaque token identifying the dataset this object belongs to; equal for all views of
+        one dataset.
+    indices : ndarray of shape (n_samples,)
+        Global row index of each set in :attr:`root`.
+    root : ContactSets
+        The full dataset these sets were selected from (``self`` for a dataset that is not a
+        view).
+
+    See Also
+    --------
+    check_contact_sets : Converts the accepted input formats to ``ContactSets``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcontact import ContactSets
+    >>> X = ContactSets.from_list([np.zeros((2, 3)), np.ones((1, 3)), np.empty((0, 3))])
+    >>> len(X), X.n_features, X.counts.tolist()
+    (3, 3, [2, 1, 0])
+    >>> view = X[[2, 0]]
+    >>> view.indices.tolist(), view.source == X.source
+    ([2, 0], True)
+    """
+
+    # Keep NumPy from treating the container as an array-like in mixed operations.
+    __array_priority__ = -1
+
+    def __init__(self, points, offsets, metadata=None):
+        points = np.ascontiguousarray(points, dtype=np.float64)
+        offsets = np.ascontiguousarray(offsets, dtype=np.int64)
+        if points.ndim != 2:
+            raise ValueError(
+                f"points must be a 2-D array (n_contacts_total, n_features), got shape {points.shape}."
+            )
+        if offsets.ndim != 1 or offsets.size < 1:
+            raise ValueError("offsets must be a 1-D array of length n_samples + 1.")
+        if offsets[0] != 0 or offsets[-1] != points.shape[0] or np.any(np.diff(offsets) < 0):
+            raise ValueError(
+                "offsets must start at 0, be non-decreasing and end at len(points) "
+                f"({points.shape[0]}); got offsets[0]={offsets[0]}, offsets[-1]={offsets[-1]}."
+            )
+        _check_finite_rows(points, offsets, "points")
+        self.points = points
+        self.offsets = offsets
+        n = offsets.size - 1
+        self.metadata = _check_metadata(metadata, n)
+        self.source = _new_token()
+        self.indices = np.arange(n, dtype=np.int64)
+        self._root = None
+        self._root_rows = None
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def _make(cls, points, offsets, metadata, source, indices, root, root_rows):
+        obj = cls.__new__(cls)
+        obj.points = points
+        obj.offsets = offsets
+        obj.metadata = metadata
+        obj.source = source
+        obj.indices = indices
+        obj._root = root
+        obj._root_rows = root_rows
+        return obj
+
+    @classmethod
+    def from_list(cls, sets, metadata=None, n_features=None):
+        """Build from a sequence of ``(n_i, d)`` arrays.
+
+        Parameters
+        ----------
+        sets : sequence of array-like of shape (n_i, n_features)
+            One array per sample; ``(0, d)`` arrays (or empty lists when ``n_features`` is
+            given) denote empty sets.
+        metadata : mapping of str to array-like, default=None
+            Per-sample metadata, see :class:`ContactSets`.
+        n_features : int, default=None
+            Number of features per contact; required only when every set is empty.
+
+        Returns
+        -------
+        ContactSets
+            The packed sets.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from skcontact import ContactSets
+        >>> ContactSets.from_list([np.zeros((2, 6))]).counts.tolist()
+        [2]
+        """
+        return check_contact_sets(list(sets), n_features=n_features, metadata=metadata)
+
+    @classmethod
+    def from_padded(cls, padded, metadata=None):
+        """Build from a NaN-padded ``(n_samples, max_n, d)`` array.
+
+        Rows that are entirely NaN are padding; a row with some but not all values NaN is an
+        error.
+
+        Parameters
+        ----------
+        padded : array-like of shape (n_samples, max_n, n_features)
+            Sets padded with rows of NaN.
+        metadata : mapping of str to array-like, default=None
+            Per-sample metadata.
+
+        Returns
+        -------
+        ContactSets
+            The packed sets.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from skcontact import ContactSets
+        >>> arr = np.full((2, 2, 3), np.nan); arr[0, 0] = 1.0
+        >>> ContactSets.from_padded(arr).counts.tolist()
+        [1, 0]
+        """
+        return check_contact_sets(np.asarray(padded, dtype=np.float64), metadata=metadata)
+
+    @classmethod
+    def from_table(
+        cls,
+        table,
+        sample_ids=None,
+        *,
+        sample_column="sample",
+        feature_columns=None,
+        n_samples=None,
+        metadata=None,
+    ):
+        """Build from a long table with one row per contact.
+
+        Parameters
+        ----------
+        table : pandas.DataFrame or array-like of shape (n_contacts_total, n_features)
+            The contacts. For a DataFrame, ``sample_column`` holds the sample id of each row
+            and ``feature_columns`` (default: all other columns, in order) the features.
+        sample_ids : array-like of int of shape (n_contacts_total,), default=None
+            Sample id of each row when ``table`` is a plain array. Ids must be non-negative
+            integers; samples are ordered by id.
+        sample_column : str, default="sample"
+            Name of the sample-id column of a DataFrame.
+        feature_columns : list of str, default=None
+            Feature columns of a DataFrame.
+        n_samples : int, default=None
+            Total number of samples; ids without rows become empty sets. Defaults to
+            ``max(id) + 1``.
+        metadata : mapping of str to array-like, default=None
+            Per-sample metadata.
+
+        Returns
+        -------
+        ContactSets
+            The packed sets; within a sample the table's row order is kept.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from skcontact import ContactSets
+        >>> X = ContactSets.from_table(np.eye(3), sample_ids=[1, 1, 0])
+        >>> X.counts.tolist()
+        [1, 2]
+        """
+        if hasattr(table, "columns") and hasattr(table, "to_numpy"):
+            if sample_column not in table.columns:
+                raise ValueError(f"table has no sample-id column {sample_column!r}.")
+            if sample_ids is not None:
+                raise ValueError("Pass sample ids either as sample_ids or as a column, not both.")
+            if feature_columns is None:
+                feature_columns = [c for c in table.columns if c != sample_column]
+            sample_ids = table[sample_column].to_numpy()
+            values = table[list(feature_columns)].to_numpy(dtype=np.float64)
+        else:
+            if sample_ids is None:
+                raise ValueError("sample_ids is required when table is not a DataFrame.")
+            values = np.asarray(table, dtype=np.float64)
+        ids = np.asarray(sample_ids)
+        if values.ndim != 2:
+            raise ValueError(f"table must be 2-D (one row per contact), got shape {values.shape}.")
+        if ids.shape != (values.shape[0],):
+            raise ValueError(
+                f"sample_ids must have one entry per row ({values.shape[0]}), got shape {ids.shape}."
+            )
+        if ids.size and (
+            not np.all(np.isfinite(ids.astype(np.float64)))
+            or np.any(ids.astype(np.float64) != np.round(ids.astype(np.float64)))
+            or ids.min() < 0
+        ):
+            raise ValueError("sample ids must be non-negative integers.")
+        ids = ids.astype(np.int64)
+        n = int(ids.max()) + 1 if ids.size else 0
+        if n_samples is not None:
+            if n_samples < n:
+                raise ValueError(f"n_samples={n_samples} is smaller than the largest id + 1 ({n}).")
+            n = int(n_samples)
+        order = np.argsort(ids, kind="stable")
+        counts = np.bincount(ids, minlength=n)
+        offsets = np.concatenate([[0], np.cumsum(counts)])
+        bad = ~np.all(np.isfinite(values), axis=1)
+        if np.any(bad):
+            row = int(np.flatnonzero(bad)[0])
+            raise ValueError(
+                f"sample {int(ids[row])}: contact in table row {row} contains a non-finite value."
+            )
+        return cls(values[order], offsets, metadata=metadata)
+
+    # ------------------------------------------------------------------ conversions
+    def to_list(self):
+        """Return the sets as a list of ``(n_i, d)`` arrays (copies).
+
+        Returns
+        -------
+        list of ndarray
+            One array per sample.
+        """
+        return [self.points[a:b].copy() for a, b in zip(self.offsets[:-1], self.offsets[1:])]
+
+    def to_padded(self, max_contacts=None, fill_value=np.nan):
+        """Return a padded ``(n_samples, max_n, d)`` array.
+
+        Parameters
+        ----------
+        max_contacts : int, default=None
+            Padded length; defaults to the largest set. Must not be smaller than it.
+        fill_value : float, default=nan
+            Value of padding rows.
+
+        Returns
+        -------
+        ndarray of shape (n_samples, max_contacts, n_features)
+            The sets, padded.
+        """
+        counts = self.counts
+        longest = int(counts.max()) if counts.size else 0
+        if max_contacts is None:
+            max_contacts = longest
+        if max_contacts < longest:
+            raise ValueError(
+                f"max_contacts={max_contacts} is smaller than the largest set ({longest})."
+            )
+        out = np.full((len(self), max_contacts, self.n_features), fill_value, dtype=np.float64)
+        sample = np.repeat(np.arange(len(self)), counts)
+        within = np.arange(self.points.shape[0]) - np.repeat(self.offsets[:-1], counts)
+        out[sample, within] = self.points
+        return out
+
+    def to_table(self):
+        """Return the long-table form ``(sample_ids, values)``.
+
+        Returns
+        -------
+        sample_ids : ndarray of shape (n_contacts_total,)
+            Sample index of each contact.
+        values : ndarray of shape (n_contacts_total, n_features)
+            The contacts.
+        """
+        return np.repeat(np.arange(len(self), dtype=np.int64), self.counts), self.points.copy()
+
+    @classmethod
+    def concatenate(cls, parts):
+        """Stack several ``ContactSets`` with equal ``n_features`` into a new dataset.
+
+        Parameters
+        ----------
+        parts : sequence of ContactSets
+            The pieces, in order. Metadata keys present in every part are kept.
+
+        Returns
+        -------
+        ContactSets
+            A new dataset (a new :attr:`source`).
+        """
+        parts = [check_contact_sets(p) for p in parts]
+        if not parts:
+            raise ValueError("concatenate needs at least one ContactSets.")
+        widths = {p.n_features for p in parts}
+        if len(widths) > 1:
+            raise ValueError(
+                f"Cannot concatenate sets with different n_features: {sorted(widths)}."
+            )
+        points = np.concatenate([p.points for p in parts])
+        counts = np.concatenate([p.counts for p in parts])
+        offsets = np.concatenate([[0], np.cumsum(counts)])
+        keys = set(parts[0].metadata)
+        for p in parts[1:]:
+            keys &= set(p.metadata)
+        metadata = {k: np.concatenate([p.metadata[k] for p in parts]) for k in sorted(keys)}
+        return cls(points, offsets, metadata=metadata)
+
+    def derive(self, points, offsets=None, *, tag, metadata=None):
+        """Return new sets computed from these sets, keeping provenance.
+
+        The result has the same :attr:`indices` and a :attr:`source` token derived
+        deterministically from this object's token and ``tag``; it is its own root. Prefer
+        :meth:`map`, which also gives views of one dataset a shared derived root.
+
+        Parameters
+        ----------
+        points : array-like of shape (n_contacts_total_new, n_features_new)
+            The new packed contacts.
+        offsets : array-like of shape (n_samples + 1,), default=None
+            New set boundaries; defaults to the current ones.
+        tag : str
+            Deterministic description of the mapping (e.g. a hash of fitted parameters).
+        metadata : mapping, default=None
+            New metadata; defaults to the current metadata.
+
+        Returns
+        -------
+        ContactSets
+            The derived sets.
+        """
+        offsets = self.offsets if offsets is None else offsets
+        out = ContactSets(points, offsets, metadata=self.metadata if metadata is None else metadata)
+        if len(out) != len(self):
+            raise ValueError(
+                f"derive must keep the number of samples ({len(self)}), got {len(out)}."
+            )
+        out.source = _derive_token(self.source, tag)
+        out.indices = self.indices.copy()
+        return out
+
+    def map(self, func, *, tag):
+        """Apply a set-by-set mapping while keeping the link to the source dataset.
+
+        ``func`` receives a ``ContactSets`` and returns ``(points, offsets, metadata)`` for
+        the same samples in the same order (``metadata`` may be ``None`` to keep it). When
+        this object is a view of a dataset of comparable size, the mapping is applied once to
+        the whole root (and remembered in a small bounded cache keyed by ``(source, tag)``),
+        and the result is the matching view of the mapped root. Two folds of one dataset
+        mapped alike are thus views of one derived dataset, which is what lets a kernel
+        downstream reuse a Gram matrix across folds.
+
+        Parameters
+        ----------
+        func : callable
+            ``func(sets) -> (points, offsets, metadata)``; must treat every set independently.
+        tag : str
+            Deterministic description of ``func`` and everything it depends on (e.g. a
+            ``joblib.hash`` of the transformer's fitted parameters).
+
+        Returns
+        -------
+        ContactSets
+            The mapped sets, with derived :attr:`source` and the same :attr:`indices`.
+        """
+
+        def apply(sets):
+            points, offsets, metadata = func(sets)
+            return sets.derive(points, offsets, tag=tag, metadata=metadata)
+
+        if not self.is_view:
+            out = apply(self)
+            _DERIVED_ROOTS.put((self.source, tag), out)
+            return out
+        root = self.root
+        if len(root) > max(4 * len(self), 10_000):
+            # Mapping a huge root for a small view would cost more than it saves.
+            return apply(self)
+        key = (root.source, tag)
+        mapped_root = _DERIVED_ROOTS.get(key)
+        if mapped_root is None:
+            mapped_root = apply(root)
+            _DERIVED_ROOTS.put(key, mapped_root)
+        return mapped_root.take(self._root_rows)
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def root(self):
+        """The full dataset these sets are a view of (``self`` if not a view)."""
+        return self if self._root is None else self._root
+
+    @property
+    def root_rows(self):
+        """Positions of these sets in :attr:`root` (``arange(n)`` if not a view)."""
+        if self._root_rows is None:
+            return np.arange(len(self), dtype=np.int64)
+        return self._root_rows
+
+    @property
+    def is_view(self):
+        """Whether this object is a view of a larger dataset."""
+        return self._root is not None
+
+    @property
+    def counts(self):
+        """Number of contacts in each set, shape ``(n_samples,)``."""
+        return np.diff(self.offsets)
+
+    @property
+    def n_features(self):
+        """Number of features per contact ``d``."""
+        return self.points.shape[1]
+
+    @property
+    def n_samples(self):
+        """Number of sets."""
+        return self.offsets.size - 1
+
+    @property
+    def shape(self):
+        """``(n_samples,)``, so that scikit-learn treats the object as indexable rows."""
+        return (self.n_samples,)
+
+    @property
+    def ndim(self):
+        """Always 1: one entry per sample."""
+        return 1
+
+    def __len__(self):
+        return self.offsets.size - 1
+
+    def __iter__(self):
+        for a, b in zip(self.offsets[:-1], self.offsets[1:]):
+            yield self.points[a:b]
+
+    def __repr__(self):
+        n = len(self)
+        counts = self.counts
+        if n:
+            stats = f"contacts per set {int(counts.min())}..{int(counts.max())} (mean {counts.mean():.1f})"
+        else:
+            stats = "no sets"
+        meta = f", metadata={sorted(self.metadata)}" if self.metadata else ""
+        view = ", view" if self.is_view else ""
+        return f"ContactSets(n_samples={n}, n_features={self.n_features}, {stats}{meta}{view})"
+
+    def __eq__(self, other):
+        return NotImplemented if not isinstance(other, ContactSets) else self is other
+
+    __hash__ = object.__hash__
+
+    # ------------------------------------------------------------------ indexing
+    def __getitem__(self, key):
+        if isinstance(key, tuple):
+            if len(key) == 2 and key[1] is Ellipsis:
+                key = key[0]
+            else:
+                raise IndexError("ContactSets supports only X[key] or X[key, ...].")
+        if isinstance(key, numbers.Integral) and not isinstance(key, bool | np.bool_):
+            n = len(self)
+            i = int(key)
+            if i < -n or i >= n:
+                raise IndexError(f"index {i} is out of range for {n} sets.")
+            i %= n
+            return self.points[self.offsets[i] : self.offsets[i + 1]]
+        rows = self._normalise_key(key)
+        return self.take(rows)
+
+    def _normalise_key(self, key):
+        n = len(self)
+        if isinstance(key, slice):
+            return np.arange(n, dtype=np.int64)[key]
+        arr = np.asarray(key)
+        if arr.dtype == bool:
+            if arr.shape != (n,):
+                raise IndexError(f"boolean mask of shape {arr.shape} does not match {n} sets.")
+            return np.flatnonzero(arr).astype(np.int64)
+        if arr.size == 0:
+            return np.empty(0, dtype=np.int64)
+        if arr.ndim != 1 or not np.issubdtype(arr.dtype, np.integer):
+            raise IndexError(
+                "ContactSets indices must be an int, a slice, a 1-D integer array or a boolean mask."
+            )
+        if arr.min() < -n or arr.max() >= n:
+            raise IndexError(f"index out of range for {n} sets.")
+        return np.where(arr < 0, arr + n, arr).astype(np.int64)
+
+    def take(self, rows):
+        """Return the view holding the sets at positions ``rows``.
+
+        Parameters
+        ----------
+        rows : array-like of int
+            Positions (may repeat, any order).
+
+        Returns
+        -------
+        ContactSets
+            A view that keeps :attr:`source`, :attr:`root` and the global :attr:`indices`.
+        """
+        rows = np.asarray(rows, dtype=np.int64)
+        counts = self.counts[rows]
+        offsets = np.zeros(rows.size + 1, dtype=np.int64)
+        np.cumsum(counts, out=offsets[1:])
+        starts = self.offsets[:-1][rows]
+        if rows.size and np.all(np.diff(rows) == 1):
+            # Contiguous selection: share memory with the parent.
+            points = self.points[starts[0] : starts[0] + offsets[-1]]
+        else:
+            gather = np.repeat(starts - offsets[:-1], counts) + np.arange(offsets[-1])
+            points = self.points[gather]
+        metadata = {k: v[rows] for k, v in self.metadata.items()}
+        root_rows = rows if self._root_rows is None else self._root_rows[rows]
+        return ContactSets._make(
+            points, offsets, metadata, self.source, self.indices[rows], self.root, root_rows
+        )
+
+    # ------------------------------------------------------------------ pickling
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        # Drop anything cached on the instance (attributes starting with "_cache").
+        for key in [k for k in state if k.startswith("_cache")]:
+            del state[key]
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+
+
+class _DerivedRootCache:
+    """Small thread-safe LRU of mapped datasets, bounded in entries and bytes."""
+
+    def __init__(self, max_entries=8, max_bytes=256 * 2**20):
+        self.max_entries = max_entries
+        self.max_bytes = max_bytes
+        self._items = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, key):
+        with self._lock:
+            value = self._items.get(key)
+            if value is not None:
+                self._items.move_to_end(key)
+            return value
+
+    def put(self, key, value):
+        size = value.points.nbytes
+        if size > self.max_bytes:
+            return
+        with self._lock:
+            self._items[key] = value
+            self._items.move_to_end(key)
+            total = sum(v.points.nbytes for v in self._items.values())
+            while len(self._items) > self.max_entries or total > self.max_bytes:
+                _, old = self._items.popitem(last=False)
+                total -= old.points.nbytes
+
+    def clear(self):
+        with self._lock:
+            self._items.clear()
+
+
+_DERIVED_ROOTS = _DerivedRootCache()
+
+
+def _check_metadata(metadata, n):
+    if metadata is None:
+        return {}
+    if not isinstance(metadata, Mapping):
+        raise TypeError(
+            f"metadata must be a mapping of name -> array, got {type(metadata).__name__}."
+        )
+    out = {}
+    for name, value in metadata.items():
+        arr = np.asarray(value)
+        if arr.ndim == 0 or arr.shape[0] != n:
+            raise ValueError(
+                f"metadata[{name!r}] must have one row per sample ({n}), got shape {arr.shape}."
+            )
+        if arr.dtype == object:
+            raise TypeError(f"metadata[{name!r}] must be a numeric or string array, not object.")
+        out[str(name)] = arr
+    return out
+
+
+def _check_finite_rows(points, offsets, name):
+    finite = np.isfinite(points).all(axis=1)
+    if not finite.all():
+        row = int(np.flatnonzero(~finite)[0])
+        sample = int(np.searchsorted(offsets, row, side="right") - 1)
+        raise ValueError(
+            f"{name}: sample {sample} contains a non-finite value (NaN or inf) in contact "
+            f"{row - int(offsets[sample])}."
+        )
+
+
+def check_contact_sets(
+    X, *, n_features=None, ensure_non_empty=False, metadata=None, name="X", copy=False
+):
+    """Validate contact-set input and convert it to :class:`ContactSets`.
+
+    The single entry conversion used by every public method of skcontact.
+
+    Parameters
+    ----------
+    X : ContactSets, sequence of array-like, or ndarray of shape (n_samples, max_n, d)
+        The contact sets: a :class:`ContactSets` (returned as is, or copied with
+        ``copy=True``); a list or tuple with one ``(n_i, d)`` array per sample (``(0, d)``
+        arrays, or empty lists, for empty sets); or a NaN-padded 3-D array whose all-NaN rows
+        are padding.
+    n_features : int, default=None
+        Required number of features per contact (e.g. the value seen in ``fit``).
+    ensure_non_empty : bool, default=False
+        Raise if ``X`` holds no samples at all.
+    metadata : mapping, default=None
+        Metadata to attach when ``X`` is not already a ``ContactSets``.
+    name : str, default="X"
+        Name used in error messages.
+    copy : bool, default=False
+        Return a copy (with a new source token) of a ``ContactSets`` input.
+
+    Returns
+    -------
+    ContactSets
+        The validated sets.
+
+    Raises
+    ------
+    TypeError
+        If ``X`` is none of the accepted types, or a set is not numeric.
+    ValueError
+        If a set is not 2-D, its width differs from the others (or from ``n_features``),
+        or it contains NaN or infinity; the message names the sample index.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcontact.utils import check_contact_sets
+    >>> check_contact_sets([np.zeros((2, 3)), np.zeros((0, 3))]).counts.tolist()
+    [2, 0]
+    """
+    if isinstance(X, ContactSets):
+        out = X
+        if copy:
+            out = ContactSets(X.points.copy(), X.offsets.copy(), metadata=dict(X.metadata))
+    elif isinstance(X, np.ndarray) and X.dtype != object:
+        out = _from_array(X, name, metadata)
+    elif (isinstance(X, Sequence) and not isinstance(X, str | bytes)) or (
+        isinstance(X, np.ndarray) and X.dtype == object
+    ):
+        out = _from_sequence(X, name, n_features, metadata)
+    else:
+        raise TypeError(
+            f"{name} must be a ContactSets, a list of (n_i, d) arrays or a NaN-padded "
+            f"(n_samples, max_n, d) array; got {type(X).__name__}."
+        )
+    if ensure_non_empty and len(out) == 0:
+        raise ValueError(f"{name} holds no samples; at least one is required.")
+    if n_features is not None and len(out) and out.n_features != n_features:
+        raise ValueError(
+            f"{name} has contacts with {out.n_features} features, but {n_features} are expected "
+            "(as seen in fit)."
+        )
+    return out
+
+
+def _from_array(X, name, metadata):
+    if not np.issubdtype(X.dtype, np.number) and X.dtype != bool:
+        raise TypeError(f"{name} must hold numbers, got dtype {X.dtype}.")
+    if X.ndim == 2:
+        raise ValueError(
+            f"{name} is a 2-D array of shape {X.shape}; contact sets need a NaN-padded 3-D array "
+            "(n_samples, max_n, d), a list of (n_i, d) arrays or a ContactSets. For a single set "
+            "use [X]; for a long table use ContactSets.from_table."
+        )
+    if X.ndim != 3:
+        raise ValueError(
+            f"{name} must be a NaN-padded (n_samples, max_n, d) array, got shape {X.shape}."
+        )
+    X = X.astype(np.float64, copy=False)
+    nan = np.isnan(X)
+    pad = nan.all(axis=2)
+    partial = nan.any(axis=2) & ~pad
+    if partial.any():
+        sample, row = map(int, np.argwhere(partial)[0])
+        raise ValueError(
+            f"{name}: sample {sample} has a contact (row {row}) with some but not all values NaN."
+        )
+    keep = ~pad
+    inf = ~np.isfinite(np.where(nan, 0.0, X)).all(axis=2)
+    if inf.any():
+        sample, row = map(int, np.argwhere(inf)[0])
+        raise ValueError(f"{name}: sample {sample} contains an infinite value in contact {row}.")
+    counts = keep.sum(axis=1)
+    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    return ContactSets(X[keep], offsets, metadata=metadata)
+
+
+def _from_sequence(X, name, n_features, metadata):
+    arrays = []
+    width = n_features
+    width_from = "n_features" if n_features is not None else None
+    pending_empty = []
+    for i, item in enumerate(X):
+        if isinstance(item, ContactSets):
+            raise TypeError(f"{name}: sample {i} is a ContactSets; use ContactSets.concatenate.")
+        try:
+            arr = np.asarray(item, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(
+                f"{name}: sample {i} cannot be converted to a numeric (n_i, d) array ({exc})."
+            ) from None
+        if arr.ndim == 1 and arr.size == 0:
+            pending_empty.append(i)
+            arrays.append(None)
+            continue
+        if arr.ndim != 2:
+            raise ValueError(
+                f"{name}: sample {i} must be a 2-D (n_contacts, n_features) array, got shape "
+                f"{arr.shape}. A single contact is an array of shape (1, d)."
+            )
+        if width is None:
+            width, width_from = arr.shape[1], f"sample {i}"
+        elif arr.shape[1] != width:
+            raise ValueError(
+                f"{name}: sample {i} has contacts with {arr.shape[1]} features, but {width_from} "
+                f"has {width}; all sets must have the same number of features."
+            )
+        if not np.isfinite(arr).all():
+            row = int(np.flatnonzero(~np.isfinite(arr).all(axis=1))[0])
+            raise ValueError(
+                f"{name}: sample {i} contains a non-finite value (NaN or inf) in contact {row}."
+            )
+        arrays.append(arr)
+    if width is None:
+        if X and n_features is None:
+            raise ValueError(
+                f"{name}: every set is empty and has no width; pass (0, d) arrays or n_features."
+            )
+        width = 0 if n_features is None else n_features
+    for i in pending_empty:
+        arrays[i] = np.empty((0, width))
+    counts = np.array([a.shape[0] for a in arrays], dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    points = np.concatenate(arrays) if arrays else np.empty((0, width))
+    return ContactSets(points.reshape(-1, width), offsets, metadata=metadata)
