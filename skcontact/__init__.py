@@ -5,7 +5,12 @@ Contact Distributions for Robot Manipulation Tasks" (Autonomous Robots, 2018).
 """
 
 from ._contact_sets import ContactSets
+from .cluster import SpectralContactClustering
 
 __version__ = "0.1.0.dev0"
 
-__all__ = ["ContactSets", "__version__"]
+__all__ = [
+    "ContactSets",
+    "SpectralContactClustering",
+    "__version__",
+]
