@@ -1,0 +1,639 @@
+"""The paper's evaluation protocol: resampled learning curves with nested grid searches.
+
+Kroemer et al. (2018), Sections 3.1.2, 3.2.1 and 3.3.1, evaluate every representation with
+an outer K-fold cross-validation; for each outer fold and each training-set size they draw
+25 training sets *with replacement* from the fold's training pool, select the kernel's
+hyperparameters by an inner five-fold grid search on each drawn set, and score the refitted
+classifier on the fold's test samples. :func:`contact_learning_curve` implements this
+protocol for any scikit-learn classifier or pipeline.
+"""
+
+import numbers
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+from joblib import Parallel, delayed
+from sklearn.base import clone
+from sklearn.model_selection import GridSearchCV, ParameterGrid, StratifiedKFold, check_cv
+from sklearn.utils import _safe_indexing, check_random_state
+from sklearn.utils.validation import _num_samples, check_consistent_length, column_or_1d
+
+from ._progress import make_progress
+
+__all__ = ["LearningCurveResult", "contact_learning_curve"]
+
+#: Upper bound (exclusive) of the integer seeds drawn from ``random_state``.
+_MAX_SEED = np.iinfo(np.int32).max
+#: Number of attempts to draw a training set that contains every class.
+_MAX_DRAWS = 1000
+
+
+# ---------------------------------------------------------------------------- result object
+@dataclass(repr=False)
+class LearningCurveResult:
+    """Outcome of :func:`contact_learning_curve`.
+
+    Parameters
+    ----------
+    train_sizes : ndarray of shape (n_sizes,)
+        Training-set sizes, increasing.
+    mean_accuracy : ndarray of shape (n_sizes,)
+        Mean over the tested samples of their per-sample accuracy, in [0, 1].
+    stderr_accuracy : ndarray of shape (n_sizes,)
+        Standard error of that mean: the sample standard deviation (``ddof=1``) of the
+        per-sample accuracies divided by the square root of the number of tested samples
+        (NaN with fewer than two tested samples).
+    per_sample_accuracy : ndarray of shape (n_sizes, n_samples)
+        Fraction of the classifiers (over resamples, and over outer folds if a sample is in
+        several test folds) that predicted the sample correctly; NaN for a sample that was in
+        no test fold.
+    test_counts : ndarray of shape (n_sizes, n_samples)
+        Number of predictions behind each entry of ``per_sample_accuracy``.
+    selected_params : list of dict
+        One record per fitted classifier, ordered by size, fold and resample, with keys
+        ``"size"``, ``"fold"``, ``"resample"``, ``"params"`` (the hyperparameters used),
+        ``"searched"`` (whether they came from a grid search on that training set rather
+        than from the fixed-parameter rule) and ``"inner_score"`` (mean inner
+        cross-validation score of the selected setting, ``None`` without a search). Empty
+        when no ``param_grid`` was given.
+    n_folds : int
+        Number of outer folds.
+    n_resamples : int
+        Number of training sets drawn per fold and size.
+
+    Attributes
+    ----------
+    n_tested : ndarray of shape (n_sizes,)
+        Number of samples that were in at least one test fold.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcontact.model_selection import LearningCurveResult
+    >>> res = LearningCurveResult(
+    ...     train_sizes=np.array([10]), mean_accuracy=np.array([0.5]),
+    ...     stderr_accuracy=np.array([0.25]), per_sample_accuracy=np.array([[0.25, 0.75]]),
+    ...     test_counts=np.array([[4, 4]]), selected_params=[], n_folds=2, n_resamples=4)
+    >>> LearningCurveResult.from_dict(res.to_dict()).mean_accuracy.tolist()
+    [0.5]
+    """
+
+    train_sizes: np.ndarray
+    mean_accuracy: np.ndarray
+    stderr_accuracy: np.ndarray
+    per_sample_accuracy: np.ndarray
+    test_counts: np.ndarray
+    selected_params: list = field(default_factory=list)
+    n_folds: int = 0
+    n_resamples: int = 0
+
+    @property
+    def n_tested(self):
+        """Number of samples that were in at least one test fold, per size."""
+        return np.sum(np.asarray(self.test_counts) > 0, axis=1)
+
+    def __repr__(self):
+        sizes = np.asarray(self.train_sizes).tolist()
+        acc = np.round(np.asarray(self.mean_accuracy, dtype=float), 4).tolist()
+        return (
+            f"LearningCurveResult(train_sizes={sizes}, mean_accuracy={acc}, "
+            f"n_folds={self.n_folds}, n_resamples={self.n_resamples})"
+        )
+
+    def to_dict(self):
+        """Return a JSON-serialisable dictionary (NaN becomes ``None``).
+
+        Hyperparameter values that are not JSON types (e.g. estimator objects in a grid)
+        are stored as their ``repr``.
+
+        Returns
+        -------
+        dict
+            Keys ``train_sizes``, ``mean_accuracy``, ``stderr_accuracy``,
+            ``per_sample_accuracy``, ``test_counts``, ``selected_params``, ``n_folds``,
+            ``n_resamples``.
+        """
+        return {
+            "train_sizes": [int(s) for s in self.train_sizes],
+            "mean_accuracy": _float_list(self.mean_accuracy),
+            "stderr_accuracy": _float_list(self.stderr_accuracy),
+            "per_sample_accuracy": [_float_list(row) for row in self.per_sample_accuracy],
+            "test_counts": np.asarray(self.test_counts, dtype=np.int64).tolist(),
+            "selected_params": [_jsonable(rec) for rec in self.selected_params],
+            "n_folds": int(self.n_folds),
+            "n_resamples": int(self.n_resamples),
+        }
+
+    @classmethod
+    def from_dict(cls, data):
+        """Rebuild a result from the output of :meth:`to_dict` (e.g. read back from JSON).
+
+        Parameters
+        ----------
+        data : dict
+            As returned by :meth:`to_dict`.
+
+        Returns
+        -------
+        LearningCurveResult
+        """
+
+        def floats(values):
+            return np.array([np.nan if v is None else v for v in values], dtype=float)
+
+        per_sample = np.array(
+            [floats(row) for row in data["per_sample_accuracy"]], dtype=float
+        ).reshape(len(data["train_sizes"]), -1)
+        return cls(
+            train_sizes=np.asarray(data["train_sizes"], dtype=np.int64),
+            mean_accuracy=floats(data["mean_accuracy"]),
+            stderr_accuracy=floats(data["stderr_accuracy"]),
+            per_sample_accuracy=per_sample,
+            test_counts=np.asarray(data["test_counts"], dtype=np.int64).reshape(per_sample.shape),
+            selected_params=list(data.get("selected_params", [])),
+            n_folds=int(data.get("n_folds", 0)),
+            n_resamples=int(data.get("n_resamples", 0)),
+        )
+
+    def to_frame(self):
+        """Return the curve as a :class:`pandas.DataFrame`, one row per training size.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``train_size``, ``mean_accuracy``, ``stderr_accuracy``, ``n_tested``.
+        """
+        try:
+            import pandas as pd
+        except ImportError as exc:  # pragma: no cover - depends on the environment
+            raise ImportError(
+                "LearningCurveResult.to_frame requires pandas: pip install pandas "
+                "(or use to_dict())."
+            ) from exc
+        return pd.DataFrame(
+            {
+                "train_size": np.asarray(self.train_sizes, dtype=np.int64),
+                "mean_accuracy": np.asarray(self.mean_accuracy, dtype=float),
+                "stderr_accuracy": np.asarray(self.stderr_accuracy, dtype=float),
+                "n_tested": self.n_tested,
+            }
+        )
+
+
+def _float_list(values):
+    return [None if not np.isfinite(v) else float(v) for v in np.asarray(values, dtype=float)]
+
+
+def _jsonable(value):
+    if value is None or isinstance(value, bool | str):
+        return value
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    if isinstance(value, numbers.Real):
+        value = float(value)
+        return value if np.isfinite(value) else None
+    if isinstance(value, np.ndarray):
+        return [_jsonable(v) for v in value.tolist()]
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    return repr(value)
+
+
+# ---------------------------------------------------------------------------- validation
+def _check_train_sizes(train_sizes, min_pool):
+    sizes = np.asarray(train_sizes)
+    if sizes.ndim == 0:
+        sizes = sizes.reshape(1)
+    if sizes.ndim != 1 or sizes.size == 0:
+        raise ValueError(f"train_sizes must be a non-empty 1-D sequence, got {train_sizes!r}.")
+    if sizes.dtype == bool or not np.issubdtype(sizes.dtype, np.number):
+        raise TypeError(f"train_sizes must be numbers, got {train_sizes!r}.")
+    if not np.all(np.isfinite(sizes)):
+        raise ValueError(f"train_sizes must be finite, got {train_sizes!r}.")
+    if np.issubdtype(sizes.dtype, np.floating) and np.all((sizes > 0) & (sizes <= 1)):
+        # Fractions of the smallest outer training pool.
+        sizes = np.maximum(1, np.floor(sizes * min_pool)).astype(np.int64)
+    elif np.all(sizes == np.round(sizes)) and np.all(sizes >= 1):
+        sizes = sizes.astype(np.int64)
+    else:
+        raise ValueError(
+            "train_sizes must be positive integers (absolute sizes) or floats in (0, 1] "
+            f"(fractions of the smallest training pool, {min_pool} samples); got {train_sizes!r}."
+        )
+    unique = np.unique(sizes)
+    if unique.size != sizes.size:
+        warnings.warn(
+            f"Removed duplicate training sizes; using {unique.tolist()}.",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+    return unique
+
+
+def _check_positive_int(value, name, minimum=1):
+    if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}.")
+    return int(value)
+
+
+# ---------------------------------------------------------------------------- drawing
+def _draw_training_set(rng, pool, codes, size, min_count, fold, pool_classes):
+    """Draw ``size`` indices from ``pool`` with replacement until every class is present."""
+    n_classes = pool_classes.size
+    for _ in range(_MAX_DRAWS):
+        idx = pool[rng.integers(0, pool.size, size=size)]
+        counts = np.bincount(codes[idx], minlength=codes.max() + 1)[pool_classes]
+        if counts.min() >= min_count:
+            return idx
+    pool_counts = np.bincount(codes[pool], minlength=codes.max() + 1)[pool_classes]
+    raise ValueError(
+        f"Could not draw a training set of size {size} containing each of the {n_classes} "
+        f"classes at least {min_count} time(s) from outer fold {fold}'s pool of {pool.size} "
+        f"samples (class counts {pool_counts.tolist()}) in {_MAX_DRAWS} attempts. Use larger "
+        "train_sizes or a stratified outer cv."
+    )
+
+
+# ---------------------------------------------------------------------------- one job
+def _consumes_groups(splitter):
+    """Whether ``splitter.split`` uses ``groups`` (True when it cannot tell)."""
+    try:
+        return "groups" in splitter.get_metadata_routing().consumes("split", ["groups"])
+    except (AttributeError, TypeError):
+        return True
+
+
+def _fit_one(estimator, X, y, train_idx, test_idx, search, param_grid, params, inner_cv, scoring):
+    """Fit one classifier on ``X[train_idx]`` and score it on ``X[test_idx]``."""
+    X_train = _safe_indexing(X, train_idx)
+    y_train = y[train_idx]
+    best_index = None
+    inner_score = None
+    if search:
+        if isinstance(inner_cv, numbers.Integral):
+            _, class_counts = np.unique(y_train, return_counts=True)
+            inner = StratifiedKFold(n_splits=int(min(inner_cv, class_counts.min())))
+            fit_groups = None
+        else:
+            # The original row indices act as groups, so a group-aware inner splitter
+            # (e.g. StratifiedGroupKFold) keeps duplicates of one sample in the same fold.
+            inner = inner_cv
+            fit_groups = train_idx if _consumes_groups(inner_cv) else None
+        gs = GridSearchCV(clone(estimator), param_grid, cv=inner, scoring=scoring, refit=True)
+        gs.fit(X_train, y_train, groups=fit_groups)
+        model = gs.best_estimator_
+        best_index = int(gs.best_index_)
+        params = gs.best_params_
+        inner_score = float(gs.best_score_)
+    else:
+        model = clone(estimator)
+        if params:
+            model.set_params(**params)
+        model.fit(X_train, y_train)
+    pred = np.asarray(model.predict(_safe_indexing(X, test_idx)))
+    correct = pred == y[test_idx]
+    return correct, best_index, params, inner_score
+
+
+def _run_job(key, estimator, X, y, train_idx, test_idx, search, param_grid, params, inner_cv, sc):
+    fold, size = key[0], int(train_idx.size)
+    try:
+        out = _fit_one(
+            estimator, X, y, train_idx, test_idx, search, param_grid, params, inner_cv, sc
+        )
+    except Exception as exc:
+        if hasattr(exc, "add_note"):
+            exc.add_note(f"(contact_learning_curve: outer fold {fold}, training size {size})")
+        raise
+    return key, out
+
+
+# ---------------------------------------------------------------------------- protocol
+def contact_learning_curve(
+    estimator,
+    X,
+    y,
+    *,
+    train_sizes,
+    n_resamples=25,
+    cv=5,
+    groups=None,
+    param_grid=None,
+    inner_cv=5,
+    scoring=None,
+    fix_params_above=None,
+    n_jobs=None,
+    random_state=None,
+    progress=None,
+):
+    """Resampled learning curve with nested grid searches (the paper's protocol).
+
+    For each outer cross-validation fold and each training-set size, ``n_resamples``
+    training sets are drawn with replacement from the fold's training pool. With a
+    ``param_grid``, the hyperparameters are chosen for every drawn set by an inner
+    ``GridSearchCV`` on that set; the refitted classifier then predicts the fold's test
+    samples. Each test sample's accuracy is the fraction of these classifiers that predicted
+    it correctly; the curve reports, per size, the mean of the per-sample accuracies over all
+    test samples of all folds and its standard error (Kroemer et al., 2018, Sections 3.1.2,
+    3.2.1, 3.3.1).
+
+    Parameters
+    ----------
+    estimator : classifier
+        Any scikit-learn classifier or pipeline (e.g. a contact-set kernel followed by
+        ``KernelLogisticRegression``). It is cloned for every fit.
+    X : ContactSets, list or array-like of length n_samples
+        Samples. They are only ever indexed with :func:`sklearn.utils._safe_indexing`, so a
+        :class:`~skcontact.ContactSets` reaches the estimator as views that keep their
+        provenance (a kernel transformer can then slice one cached Gram matrix).
+    y : array-like of shape (n_samples,)
+        Class labels.
+    train_sizes : array-like of int or float
+        Training-set sizes. Integers are absolute sizes (they may exceed the pool size since
+        sets are drawn with replacement); floats in (0, 1] are fractions of the smallest outer
+        training pool. Sorted; duplicates are removed with a warning.
+    n_resamples : int, default=25
+        Number of training sets drawn per outer fold and size.
+    cv : int or cross-validation splitter, default=5
+        Outer cross-validation. An integer means ``StratifiedKFold(cv, shuffle=True)`` seeded
+        from ``random_state``; any splitter (or iterable of ``(train, test)`` pairs accepted by
+        :func:`sklearn.model_selection.check_cv`) is used as given.
+    groups : array-like of shape (n_samples,), default=None
+        Group labels passed to the outer splitter (e.g. ``GroupKFold`` over objects).
+    param_grid : dict or list of dict, default=None
+        Hyperparameter grid for the inner ``GridSearchCV`` (same format, e.g.
+        ``{"bhattacharyyakernel__sigma_p": [...], "bhattacharyyakernel__sigma_n": [...]}``).
+        ``None`` fits ``estimator`` as it is. A grid with a single setting is used without a
+        search.
+    inner_cv : int or cross-validation splitter, default=5
+        Inner cross-validation of the grid search. An integer ``k`` means
+        ``StratifiedKFold(n_splits=min(k, c))`` where ``c`` is the smallest class count in
+        the drawn training set (duplicates counted), so that every inner fold contains every
+        class; the drawn set is already in random order, so no shuffling is needed. A
+        splitter is used as given and receives the drawn samples' original row indices as
+        ``groups``; ``StratifiedGroupKFold`` thus keeps the duplicates of one sample in the
+        same inner fold.
+    scoring : str or callable, default=None
+        Scoring of the inner grid search (``None``: the estimator's ``score``, i.e.
+        accuracy for classifiers). The outer evaluation is always per-sample accuracy.
+    fix_params_above : int, default=None
+        Training sizes larger than this value reuse the hyperparameters selected at the
+        reference size ``s*``, the largest training size ``<= fix_params_above``, without a
+        search (the paper fixed them above 200 samples). For each outer fold the setting
+        chosen most often among that fold's ``n_resamples`` searches at ``s*`` is used (ties:
+        the earliest setting in ``ParameterGrid(param_grid)`` order). Per-fold reuse keeps
+        the test samples of a fold out of its hyperparameter choice. Requires ``param_grid``.
+    n_jobs : int, default=None
+        Number of parallel jobs over (fold, size, resample) fits. Results do not depend on
+        it. Jobs run in threads by default (``prefer="threads"``), so they share one copy of
+        ``X`` and any in-process kernel cache; compiled kernels release the GIL. Choose
+        another backend with :func:`joblib.parallel_config` (processes pickle ``X`` and the
+        estimator for every job and do not share caches). With ``n_jobs > 1`` keep the
+        estimator's own ``n_jobs`` (e.g. a kernel's) at 1 to avoid oversubscription.
+    random_state : int, RandomState instance or None, default=None
+        Controls the outer shuffling and the drawn training sets (see Notes). Randomness
+        inside ``estimator`` is controlled by its own ``random_state``.
+    progress : None, bool or callable, default=None
+        ``None``: a ``tqdm`` bar if ``tqdm`` is installed (``pip install
+        skcontact[progress]``) and standard error is a terminal, otherwise silent. ``True``:
+        a bar (plain-text lines without ``tqdm``). ``False``: silent. A callable is called as
+        ``progress(n_done, n_total)`` after each fit.
+
+    Returns
+    -------
+    result : LearningCurveResult
+        ``train_sizes``, ``mean_accuracy``, ``stderr_accuracy``, ``per_sample_accuracy``
+        (n_sizes, n_samples), ``test_counts``, ``selected_params`` (one record per fit with
+        ``size``, ``fold``, ``resample``, ``params``, ``searched``, ``inner_score``), and
+        ``to_dict()`` / ``to_frame()`` / ``from_dict()`` for serialisation.
+
+    Raises
+    ------
+    ValueError
+        If a fold's training pool lacks a class, if a size is too small to hold every class
+        (twice each when a search runs), if no valid training set is found in 1000 draws, or
+        if ``fix_params_above`` is below every training size or given without a grid.
+
+    See Also
+    --------
+    sklearn.model_selection.learning_curve : Learning curve without resampling.
+    sklearn.model_selection.GridSearchCV : The inner hyperparameter search.
+
+    Notes
+    -----
+    *Drawing rule.* A training set of size ``s`` for outer fold ``k`` is drawn uniformly with
+    replacement from the fold's training pool; it is redrawn until it contains every class
+    present in the pool, at least twice each when a grid search runs on it (so that the
+    inner stratified folds have every class on both sides), at most 1000 times before a
+    ``ValueError``.
+
+    *Seeds.* With ``rng = check_random_state(random_state)``: ``rng.randint(2**31 - 1)``
+    seeds the outer ``StratifiedKFold`` (drawn even when ``cv`` is a splitter), then
+    ``seeds = rng.randint(2**31 - 1, size=(n_folds, n_sizes, n_resamples))``; the training
+    set of (fold ``k``, size index ``j``, resample ``r``) is drawn, including redraws, with
+    ``np.random.default_rng(seeds[k, j, r]).integers(0, n_pool, size=s)`` indexing the
+    fold's training indices. All draws happen before any fit, so results are identical for
+    every ``n_jobs`` and backend.
+
+    *Duplicates.* A set drawn with replacement contains duplicates; with the default inner
+    ``StratifiedKFold`` a sample and its copy can fall in different inner folds, as in the
+    paper. Pass ``inner_cv=StratifiedGroupKFold(...)`` to prevent it.
+
+    *Cost.* Each fold, size and resample trains ``n_candidates * n_inner_folds + 1``
+    classifiers, e.g. ``25 * 5 * (5 * 36 + 1) = 22,625`` per size for the paper's grid.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sklearn.linear_model import LogisticRegression
+    >>> from skcontact.model_selection import contact_learning_curve
+    >>> rng = np.random.RandomState(0)
+    >>> X = np.r_[rng.normal(-1, 1, (30, 2)), rng.normal(1, 1, (30, 2))]
+    >>> y = np.repeat([0, 1], 30)
+    >>> res = contact_learning_curve(
+    ...     LogisticRegression(), X, y, train_sizes=[6, 20], n_resamples=3, cv=3,
+    ...     param_grid={"C": [0.1, 1.0]}, inner_cv=2, random_state=0)
+    >>> res.train_sizes.tolist(), res.per_sample_accuracy.shape
+    ([6, 20], (2, 60))
+    >>> bool(res.mean_accuracy[-1] > 0.7)
+    True
+    >>> len(res.selected_params), sorted(res.selected_params[0])
+    (18, ['fold', 'inner_score', 'params', 'resample', 'searched', 'size'])
+    """
+    # -- inputs
+    y_arr = column_or_1d(np.asarray(y), warn=True)
+    check_consistent_length(X, y_arr)
+    n_samples = _num_samples(X)
+    if n_samples == 0:
+        raise ValueError("X has no samples.")
+    classes, codes = np.unique(y_arr, return_inverse=True)
+    codes = codes.astype(np.int64)
+    if classes.size < 2:
+        raise ValueError(f"y must contain at least two classes, got {classes.tolist()}.")
+    n_resamples = _check_positive_int(n_resamples, "n_resamples")
+    if isinstance(inner_cv, numbers.Integral):
+        inner_cv = _check_positive_int(inner_cv, "inner_cv", minimum=2)
+    elif not hasattr(inner_cv, "split"):
+        raise TypeError(f"inner_cv must be an int or a splitter with split(), got {inner_cv!r}.")
+
+    candidates = list(ParameterGrid(param_grid)) if param_grid is not None else None
+    do_search = candidates is not None and len(candidates) > 1
+    if fix_params_above is not None:
+        if candidates is None:
+            raise ValueError("fix_params_above requires a param_grid.")
+        if not isinstance(fix_params_above, numbers.Real) or isinstance(fix_params_above, bool):
+            raise TypeError(f"fix_params_above must be a number, got {fix_params_above!r}.")
+
+    # -- outer splits and seeds
+    rng = check_random_state(random_state)
+    cv_seed = rng.randint(_MAX_SEED)
+    if isinstance(cv, numbers.Integral) and not isinstance(cv, bool):
+        outer = StratifiedKFold(
+            n_splits=_check_positive_int(cv, "cv", minimum=2), shuffle=True, random_state=cv_seed
+        )
+    else:
+        outer = check_cv(cv, y_arr, classifier=True)
+    splits = [
+        (np.asarray(tr, dtype=np.int64), np.asarray(te, dtype=np.int64))
+        for tr, te in outer.split(np.zeros((n_samples, 1)), y_arr, groups)
+    ]
+    n_folds = len(splits)
+    if n_folds == 0:
+        raise ValueError("The outer cross-validation produced no splits.")
+    for k, (tr, te) in enumerate(splits):
+        if tr.size == 0 or te.size == 0:
+            raise ValueError(f"Outer fold {k} has an empty training pool or test set.")
+        if np.unique(codes[tr]).size < 2:
+            raise ValueError(
+                f"Outer fold {k}'s training pool contains a single class "
+                f"({classes[codes[tr[0]]]!r}); use a stratified outer cv."
+            )
+    sizes = _check_train_sizes(train_sizes, min(tr.size for tr, _ in splits))
+    n_sizes = sizes.size
+    seeds = rng.randint(_MAX_SEED, size=(n_folds, n_sizes, n_resamples))
+
+    if fix_params_above is not None:
+        below = sizes[sizes <= fix_params_above]
+        if below.size == 0:
+            raise ValueError(
+                f"fix_params_above={fix_params_above} is below every training size "
+                f"{sizes.tolist()}; no size to take the fixed hyperparameters from."
+            )
+        ref_size = int(below.max())
+        searched_size = sizes <= fix_params_above
+    else:
+        ref_size = None
+        searched_size = np.ones(n_sizes, dtype=bool)
+    searched_size &= do_search
+
+    # -- draw every training set up front (cheap, and independent of n_jobs)
+    draws = {}
+    for k, (tr, _) in enumerate(splits):
+        pool_classes = np.unique(codes[tr])
+        for j, s in enumerate(sizes):
+            min_count = 2 if searched_size[j] else 1
+            if s < min_count * pool_classes.size:
+                raise ValueError(
+                    f"Training size {s} is too small: every drawn set must contain each of "
+                    f"the {pool_classes.size} classes at least {min_count} time(s)"
+                    + (" for the inner grid search." if min_count == 2 else ".")
+                )
+            for r in range(n_resamples):
+                gen = np.random.default_rng(seeds[k, j, r])
+                draws[k, j, r] = _draw_training_set(
+                    gen, tr, codes, int(s), min_count, k, pool_classes
+                )
+
+    # -- fit (two phases when hyperparameters are fixed above a size)
+    reporter = make_progress(progress, total=n_folds * n_sizes * n_resamples, desc="learning curve")
+    outputs = {}
+    parallel = Parallel(n_jobs=n_jobs, prefer="threads", return_as="generator_unordered")
+
+    def run(keys, params_for):
+        for key, out in parallel(
+            delayed(_run_job)(
+                key,
+                estimator,
+                X,
+                y_arr,
+                draws[key],
+                splits[key[0]][1],
+                bool(searched_size[key[1]]),
+                param_grid,
+                params_for(key),
+                inner_cv,
+                scoring,
+            )
+            for key in keys
+        ):
+            outputs[key] = out
+            reporter.update(1)
+
+    all_keys = [
+        (k, j, r) for j in range(n_sizes) for k in range(n_folds) for r in range(n_resamples)
+    ]
+    single = candidates[0] if candidates is not None and not do_search else None
+    try:
+        if ref_size is not None and do_search:
+            first = [key for key in all_keys if searched_size[key[1]]]
+            run(first, lambda key: None)
+            j_ref = int(np.flatnonzero(sizes == ref_size)[0])
+            fixed = {}
+            for k in range(n_folds):
+                chosen = [outputs[k, j_ref, r][1] for r in range(n_resamples)]
+                fixed[k] = candidates[int(np.bincount(chosen, minlength=len(candidates)).argmax())]
+            rest = [key for key in all_keys if not searched_size[key[1]]]
+            run(rest, lambda key: fixed[key[0]])
+        else:
+            run(all_keys, lambda key: single)
+    finally:
+        reporter.close()
+
+    # -- aggregate (integer sums, so the result does not depend on completion order)
+    correct_sum = np.zeros((n_sizes, n_samples), dtype=np.int64)
+    test_counts = np.zeros((n_sizes, n_samples), dtype=np.int64)
+    selected = []
+    for j, s in enumerate(sizes):
+        for k in range(n_folds):
+            test_idx = splits[k][1]
+            for r in range(n_resamples):
+                correct, _, params, inner_score = outputs[k, j, r]
+                np.add.at(correct_sum[j], test_idx, correct.astype(np.int64))
+                np.add.at(test_counts[j], test_idx, 1)
+                if candidates is not None:
+                    selected.append(
+                        {
+                            "size": int(s),
+                            "fold": k,
+                            "resample": r,
+                            "params": dict(params),
+                            "searched": bool(searched_size[j]),
+                            "inner_score": inner_score,
+                        }
+                    )
+    with np.errstate(invalid="ignore", divide="ignore"):
+        per_sample = np.where(test_counts > 0, correct_sum / np.maximum(test_counts, 1), np.nan)
+    tested = test_counts > 0
+    mean = np.full(n_sizes, np.nan)
+    stderr = np.full(n_sizes, np.nan)
+    for j in range(n_sizes):
+        values = per_sample[j, tested[j]]
+        if values.size:
+            mean[j] = values.mean()
+        if values.size > 1:
+            stderr[j] = values.std(ddof=1) / np.sqrt(values.size)
+    return LearningCurveResult(
+        train_sizes=sizes,
+        mean_accuracy=mean,
+        stderr_accuracy=stderr,
+        per_sample_accuracy=per_sample,
+        test_counts=test_counts,
+        selected_params=selected,
+        n_folds=n_folds,
+        n_resamples=n_resamples,
+    )
