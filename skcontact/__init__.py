@@ -6,11 +6,13 @@ Contact Distributions for Robot Manipulation Tasks" (Autonomous Robots, 2018).
 
 from ._contact_sets import ContactSets
 from .cluster import SpectralContactClustering
+from .linear_model import KernelLogisticRegression
 
 __version__ = "0.1.0.dev0"
 
 __all__ = [
     "ContactSets",
+    "KernelLogisticRegression",
     "SpectralContactClustering",
     "__version__",
 ]
