@@ -6,13 +6,18 @@ Contact Distributions for Robot Manipulation Tasks" (Autonomous Robots, 2018).
 
 from ._contact_sets import ContactSets
 from .cluster import SpectralContactClustering
+from .extraction import PointCloudContactExtractor, TactileContactExtractor
+from .frames import ContactFrameAligner
 from .linear_model import KernelLogisticRegression
 
 __version__ = "0.1.0.dev0"
 
 __all__ = [
+    "ContactFrameAligner",
     "ContactSets",
     "KernelLogisticRegression",
+    "PointCloudContactExtractor",
     "SpectralContactClustering",
+    "TactileContactExtractor",
     "__version__",
 ]

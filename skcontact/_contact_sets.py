@@ -791,4 +791,4 @@ def _from_sequence(X, name, n_features, metadata):
     counts = np.array([a.shape[0] for a in arrays], dtype=np.int64)
     offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
     points = np.concatenate(arrays) if arrays else np.empty((0, width))
-    return ContactSets(points.reshape(-1, width), offsets, metadata=metadata)
+    return ContactSets(points, offsets, metadata=metadata)

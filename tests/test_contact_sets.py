@@ -280,3 +280,8 @@ def test_constructor_and_metadata_errors():
         ContactSets.from_table(np.zeros((2, 3)), sample_ids=[0, -1])
     with pytest.raises(ValueError, match="sample 1: contact in table row 1"):
         ContactSets.from_table(np.array([[0.0, 0], [np.nan, 1]]), sample_ids=[0, 1])
+
+
+def test_empty_list_without_width_gives_empty_dataset():
+    empty = check_contact_sets([])
+    assert len(empty) == 0 and empty.points.shape == (0, 0)

@@ -1,0 +1,622 @@
+"""Interaction frames: expressing world-frame contacts relative to the interaction.
+
+Section 2.2 of Kroemer et al. (2018). An interaction frame is an origin ``rho`` and three
+orthonormal axes ``a_x, a_y, a_z`` given in world coordinates, stored as the columns of a
+rotation matrix ``R = [a_x, a_y, a_z]``. A contact with world position ``p`` and direction
+(normal or force) ``u`` becomes ``p' = R^T (p - rho)`` and ``u' = R^T u``.
+
+The frame is either known completely (e.g. the palm pose in blind grasping) or only through an
+origin and its first axis (e.g. the object's centre and gravity, or a revolute joint). In the
+second case the remaining axes are chosen from the contacts themselves, see
+:func:`interaction_frame`.
+
+The geometry is available as a plain function (:func:`interaction_frame`) and as the
+scikit-learn transformer :class:`ContactFrameAligner`.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import joblib
+import numpy as np
+from sklearn.base import BaseEstimator, TransformerMixin
+
+from ._contact_sets import check_contact_sets
+
+__all__ = ["ContactFrameAligner", "interaction_frame"]
+
+#: Direction of gravity in the world frame used by default (z up).
+GRAVITY = np.array([0.0, 0.0, -1.0])
+
+_ORTHONORMAL_TOL = 1e-6
+
+
+# ---------------------------------------------------------------------------- geometry
+
+
+def _reference_directions(axes, reference):
+    """Unit in-plane reference direction ``b1`` for each unit axis, shape (n, 3).
+
+    ``reference`` (if given and not nearly parallel to the axis) is projected onto the plane
+    normal to the axis; otherwise the world basis vector ``e_k`` with the smallest ``|a[k]|``
+    (lowest ``k`` on ties) is projected.
+    """
+    n = axes.shape[0]
+    k = np.argmin(np.abs(axes), axis=1)
+    world = np.zeros((n, 3))
+    world[np.arange(n), k] = 1.0
+    if reference is None:
+        r = world
+    else:
+        r = np.broadcast_to(reference, (n, 3)).astype(np.float64)
+        # Fall back to the world rule where the reference is (nearly) parallel to the axis.
+        parallel = np.linalg.norm(np.cross(r, axes), axis=1) <= 1e-6 * np.linalg.norm(r, axis=1)
+        r = np.where(parallel[:, None], world, r)
+    b1 = r - np.sum(r * axes, axis=1, keepdims=True) * axes
+    norm = np.linalg.norm(b1, axis=1, keepdims=True)
+    return b1 / np.where(norm > 0, norm, 1.0)
+
+
+def _axis_frames(positions, offsets, origins, axes, *, handedness, reference, tol):
+    """Frames from an origin and a first axis for packed sets (vectorised).
+
+    Parameters
+    ----------
+    positions : ndarray of shape (n_total, 3)
+    offsets : ndarray of shape (n + 1,)
+    origins : ndarray of shape (n, 3)
+    axes : ndarray of shape (n, 3), unit rows
+    handedness : {"right", "left"}
+    reference : None or ndarray of shape (3,)
+    tol : float
+
+    Returns
+    -------
+    ndarray of shape (n, 3, 3)
+        Rotations whose columns are ``a_x, a_y, a_z``.
+    """
+    n = origins.shape[0]
+    counts = np.diff(offsets)
+    rep = np.repeat(np.arange(n), counts)
+    q = positions - origins[rep]
+    b1 = _reference_directions(axes, reference)
+    b2 = np.cross(axes, b1)
+    c1 = np.sum(q * b1[rep], axis=1)
+    c2 = np.sum(q * b2[rep], axis=1)
+
+    def total(w):
+        return np.bincount(rep, weights=w, minlength=n)
+
+    s11, s12, s22 = total(c1 * c1), total(c1 * c2), total(c2 * c2)
+    m1, m2 = total(c1), total(c2)
+    full = total(np.sum(q * q, axis=1))
+    trace = s11 + s22
+    cnt = counts.astype(np.float64)
+
+    # Principal direction of the 2x2 second-moment matrix in the (b1, b2) basis, with the
+    # angle to b1 in (-pi/2, pi/2].
+    # (+ 0.0 turns a -0.0 into +0.0 so that theta = +pi/2, never -pi/2, when s12 == 0.)
+    theta = 0.5 * np.arctan2(2.0 * s12 + 0.0, s11 - s22)
+    v1, v2 = np.cos(theta), np.sin(theta)
+    gap = np.hypot(s11 - s22, 2.0 * s12)  # = lambda_max - lambda_min (times n)
+
+    degenerate = (trace <= 0.0) | (trace <= tol**2 * full)
+    tie = ~degenerate & (gap <= tol * trace)
+    spread = np.sqrt(np.maximum(trace * cnt, 0.0))
+    mean_norm = np.hypot(m1, m2)
+    tie_mean = tie & (mean_norm > tol * spread)
+    tie_ref = tie & ~tie_mean
+    safe = np.where(mean_norm > 0, mean_norm, 1.0)
+    v1 = np.where(tie_mean, m1 / safe, v1)
+    v2 = np.where(tie_mean, m2 / safe, v2)
+    # Sign rule: the contacts' mean must lie on the positive side of a_y.
+    side = v1 * m1 + v2 * m2
+    flip = ~degenerate & ~tie & (side < -tol * spread)
+    v1 = np.where(flip, -v1, v1)
+    v2 = np.where(flip, -v2, v2)
+    fallback = degenerate | tie_ref
+    v1 = np.where(fallback, 1.0, v1)
+    v2 = np.where(fallback, 0.0, v2)
+
+    a_y = v1[:, None] * b1 + v2[:, None] * b2
+    norm = np.linalg.norm(a_y, axis=1, keepdims=True)
+    a_y /= np.where(norm > 0, norm, 1.0)
+    a_z = np.cross(axes, a_y)
+    if handedness == "left":
+        a_z = -a_z
+    return np.stack([axes, a_y, a_z], axis=2)
+
+
+def _set_means(positions, offsets):
+    n = offsets.size - 1
+    counts = np.diff(offsets)
+    rep = np.repeat(np.arange(n), counts)
+    sums = np.stack([np.bincount(rep, weights=positions[:, k], minlength=n) for k in range(3)], 1)
+    return sums / np.maximum(counts, 1)[:, None]
+
+
+def _check_handedness(handedness):
+    if handedness not in ("right", "left"):
+        raise ValueError(f"handedness must be 'right' or 'left', got {handedness!r}.")
+
+
+def _check_tol(tol):
+    if not isinstance(tol, numbers.Real) or not (0.0 <= tol < 1.0):
+        raise ValueError(f"tol must be a real number in [0, 1), got {tol!r}.")
+
+
+def _check_vector(value, name, *, unit=False):
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be a finite array of shape (3,), got {value!r}.")
+    if unit:
+        norm = np.linalg.norm(arr)
+        if norm == 0:
+            raise ValueError(f"{name} must be a non-zero vector.")
+        arr = arr / norm
+    return arr
+
+
+def interaction_frame(
+    points, origin=None, axis=GRAVITY, *, handedness="right", reference=None, tol=1e-9
+):
+    """Interaction frame of one contact set from an origin and a first axis.
+
+    Implements Section 2.2 of Kroemer et al. (2018). The positions are translated to the
+    origin ``rho`` and projected onto the plane normal to ``a_x``,
+    ``p'_j = (p_j - rho) - a_x^T (p_j - rho) a_x``. The second axis ``a_y`` is the eigenvector
+    of the second-moment matrix ``S = n^{-1} sum_j p'_j p'_j^T`` with the largest eigenvalue,
+    signed so that ``sum_j a_y^T (p_j - rho) >= 0``, and ``a_z = a_x x a_y`` (right-handed)
+    or ``a_z = -(a_x x a_y)`` (left-handed).
+
+    Degenerate cases are resolved by a fixed, documented rule, so the result is always finite
+    and deterministic. Let ``r`` be the *reference direction*: ``reference`` projected onto the
+    plane and normalised, or, when ``reference`` is None or (nearly) parallel to ``a_x``, the
+    world basis vector ``e_k`` with the smallest ``|a_x[k]|`` (lowest ``k`` on ties) projected
+    and normalised.
+
+    - *No spread in the plane* (empty set, a single contact on the axis, all contacts on the
+      axis: ``trace(S) <= tol^2 * n^{-1} sum_j |p_j - rho|^2``): ``a_y = r``.
+    - *Tied eigenvalues* (``lambda_1 - lambda_2 <= tol * trace(S)``, e.g. contacts spread
+      evenly around the axis): ``a_y`` is the direction of the projected mean of the contacts
+      (which lies in the tied eigenspace and satisfies the sign rule); if that mean is zero too
+      (relative to ``tol``), ``a_y = r``.
+    - *Sign undecided* (``|sum_j a_y^T p'_j| <= tol * sqrt(n * sum_j |p'_j|^2)``, e.g. contacts
+      symmetric about the origin): the sign whose angle to ``r``, measured positive from
+      ``r`` towards ``a_x x r``, lies in ``(-90, 90]`` degrees is taken.
+
+    Away from these cases the frame is equivariant: moving the contacts, the origin and the
+    axis by one rigid motion moves the frame with them. In the degenerate cases it depends on
+    the world-fixed reference direction (no equivariant choice exists there).
+
+    Parameters
+    ----------
+    points : array-like of shape (n_contacts, 3)
+        Contact positions in world coordinates; may be empty.
+    origin : array-like of shape (3,), default=None
+        The frame origin ``rho``; None uses the mean of the points (the zero vector for an
+        empty set).
+    axis : array-like of shape (3,), default=(0, 0, -1)
+        The first axis ``a_x`` (normalised here), by default gravity for a z-up world.
+    handedness : {"right", "left"}, default="right"
+        Orientation of the frame: ``det(R) = +1`` or ``-1``.
+    reference : array-like of shape (3,), default=None
+        Reference direction used to resolve degenerate cases, see above.
+    tol : float, default=1e-9
+        Relative tolerance that decides degenerate cases.
+
+    Returns
+    -------
+    rotation : ndarray of shape (3, 3)
+        Orthonormal matrix whose columns are ``a_x, a_y, a_z`` in world coordinates.
+    origin : ndarray of shape (3,)
+        The origin used.
+
+    See Also
+    --------
+    ContactFrameAligner : Applies the frames to whole datasets of contact sets.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcontact.frames import interaction_frame
+    >>> pts = np.array([[2.0, 0.0, 0.0], [-1.0, 0.0, 1.0], [0.0, 0.1, 0.0]])
+    >>> R, rho = interaction_frame(pts, origin=np.zeros(3), axis=[0, 0, -1])
+    >>> np.round(R, 6)
+    array([[ 0.,  1.,  0.],
+           [ 0.,  0., -1.],
+           [-1.,  0.,  0.]])
+    >>> np.round(R.T @ pts[0], 6) + 0.0
+    array([0., 2., 0.])
+    """
+    _check_handedness(handedness)
+    _check_tol(tol)
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim == 1 and pts.size == 0:
+        pts = pts.reshape(0, 3)
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise ValueError(f"points must be an array of shape (n_contacts, 3), got {pts.shape}.")
+    if not np.all(np.isfinite(pts)):
+        raise ValueError("points contains NaN or infinite values.")
+    offsets = np.array([0, pts.shape[0]], dtype=np.int64)
+    axis = _check_vector(axis, "axis", unit=True)
+    ref = None if reference is None else _check_vector(reference, "reference", unit=True)
+    rho = _set_means(pts, offsets)[0] if origin is None else _check_vector(origin, "origin")
+    R = _axis_frames(
+        pts, offsets, rho[None], axis[None], handedness=handedness, reference=ref, tol=tol
+    )[0]
+    return R, rho
+
+
+# ---------------------------------------------------------------------------- transformer
+
+
+def _default_columns(d):
+    if d == 3:
+        return (0, 1, 2), ()
+    if d == 6:
+        return (0, 1, 2), ((3, 4, 5),)
+    if d == 9:
+        return (0, 1, 2), ((3, 4, 5), (6, 7, 8))
+    raise ValueError(
+        f"Contacts have {d} features; default columns exist only for d = 3 (positions), "
+        "6 (positions, normals) and 9 (positions, normals, forces). Pass position_columns "
+        "and direction_columns."
+    )
+
+
+def _resolve_columns(position_columns, direction_columns, d):
+    default_pos, default_dir = (
+        _default_columns(d)
+        if (position_columns is None or direction_columns is None)
+        else (None, None)
+    )
+    pos = default_pos if position_columns is None else position_columns
+    dirs = default_dir if direction_columns is None else direction_columns
+    pos = np.asarray(pos)
+    if pos.shape != (3,) or not np.issubdtype(pos.dtype, np.integer):
+        raise ValueError(f"position_columns must be 3 integers, got {position_columns!r}.")
+    dirs = np.asarray(dirs)
+    if dirs.size == 0:
+        dirs = np.empty((0, 3), dtype=np.int64)
+    elif not np.issubdtype(dirs.dtype, np.integer) or dirs.size % 3:
+        raise ValueError(
+            "direction_columns must be a sequence of column triples (or a flat list of 3k "
+            f"integers), got {direction_columns!r}."
+        )
+    dirs = dirs.reshape(-1, 3)
+    used = np.concatenate([pos, dirs.ravel()])
+    if np.any(used < 0) or np.any(used >= d):
+        raise ValueError(f"Column indices must lie in [0, {d}); got {used.tolist()}.")
+    if np.unique(used).size != used.size:
+        raise ValueError(f"position_columns and direction_columns overlap: {used.tolist()}.")
+    return pos.astype(np.int64), dirs.astype(np.int64)
+
+
+class ContactFrameAligner(TransformerMixin, BaseEstimator):
+    """Express world-frame contact sets in per-sample interaction frames.
+
+    Each contact's position columns are translated and rotated, ``p' = R^T (p - rho)``; its
+    direction columns (normals, forces) are rotated, ``u' = R^T u``; any other column passes
+    through unchanged. ``R = [a_x, a_y, a_z]`` holds the frame axes in world coordinates.
+
+    Two kinds of frame (Section 2.2 of Kroemer et al., 2018):
+
+    - ``frame="full"``: the whole frame is known per sample (e.g. the palm pose), from the
+      metadata entry ``rotation_key`` (``(n_samples, 3, 3)``, columns = axes) or one constant
+      ``rotation``.
+    - ``frame="axis"``: only the origin and the first axis ``a_x`` are known (e.g. the
+      object's centre and gravity); ``a_y`` and ``a_z`` are chosen from the contacts' second
+      moments, see :func:`interaction_frame` (including its rule for degenerate cases).
+
+    The transformer is stateless: ``fit`` only records the number of contact features, and
+    every set is mapped independently of all others. The output keeps the input's provenance
+    (:meth:`ContactSets.map` with a tag hashed from the parameters), so two folds of one
+    dataset aligned alike are views of one derived dataset, which a kernel downstream uses to
+    share Gram matrices between folds.
+
+    Parameters
+    ----------
+    frame : {"axis", "full"}, default="axis"
+        Whether the frame is built from an origin and one axis, or given completely.
+    origin : {"auto", "metadata", "mean"} or array-like of shape (3,), default="auto"
+        Frame origin ``rho``: the metadata entry ``origin_key`` (``"metadata"``), the mean of
+        each set's contact positions (``"mean"``; the zero vector for an empty set), one
+        constant point, or ``"auto"``: the metadata entry if present, else the mean.
+    axis : {"auto", "metadata"} or array-like of shape (3,), default="auto"
+        First axis ``a_x`` for ``frame="axis"`` (normalised; must be non-zero): the metadata
+        entry ``axis_key``, one constant vector, or ``"auto"``: the metadata entry if present,
+        else gravity ``(0, 0, -1)`` of a z-up world.
+    rotation : "metadata" or array-like of shape (3, 3), default="metadata"
+        Frame axes for ``frame="full"``: the metadata entry ``rotation_key`` or one constant
+        matrix. It must be orthonormal (``|R^T R - I| <= 1e-6``); it is used as given.
+    origin_key, axis_key, rotation_key : str, default="origin", "axis", "rotation"
+        Metadata names of the per-sample origin ``(n, 3)``, axis ``(n, 3)`` and rotation
+        ``(n, 3, 3)``.
+    position_columns : array-like of 3 int, default=None
+        Columns holding the position. None: ``(0, 1, 2)`` (only defined, like the direction
+        default, for d = 3, 6 or 9).
+    direction_columns : sequence of int triples, default=None
+        Columns holding direction vectors (rotated only), e.g. ``[(3, 4, 5)]``. None: none for
+        d = 3, the normals ``(3, 4, 5)`` for d = 6, normals and forces ``(3, 4, 5), (6, 7, 8)``
+        for d = 9. Pass ``[]`` to rotate none.
+    handedness : {"right", "left"}, default="right"
+        For ``frame="axis"``: ``a_z = a_x x a_y`` (``det R = +1``) or its negative
+        (``det R = -1``). Ignored for ``frame="full"``.
+    reference : array-like of shape (3,), default=None
+        For ``frame="axis"``: reference direction resolving degenerate sets, see
+        :func:`interaction_frame`.
+    tol : float, default=1e-9
+        For ``frame="axis"``: relative tolerance that decides degenerate sets.
+
+    Attributes
+    ----------
+    n_features_in_ : int
+        Number of features per contact seen in :meth:`fit`.
+
+    See Also
+    --------
+    interaction_frame : The frame of one set as a plain function.
+
+    Notes
+    -----
+    The output metadata is the input metadata plus ``"frame_rotation"`` ``(n, 3, 3)`` and
+    ``"frame_origin"`` ``(n, 3)``, the frames used (in world coordinates). Input entries such
+    as ``"origin"`` and ``"axis"`` are kept unchanged, i.e. still in world coordinates.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcontact import ContactSets
+    >>> from skcontact.frames import ContactFrameAligner
+    >>> X = ContactSets.from_list(
+    ...     [np.array([[1.0, 1.0, 0.0, 0.0, 0.0, 1.0]])],
+    ...     metadata={"origin": [[1.0, 0.0, 0.0]], "rotation": [np.eye(3)[:, [1, 2, 0]]]},
+    ... )
+    >>> Xt = ContactFrameAligner(frame="full").fit_transform(X)
+    >>> Xt[0]
+    array([[1., 0., 0., 0., 1., 0.]])
+    >>> sorted(Xt.metadata)
+    ['frame_origin', 'frame_rotation', 'origin', 'rotation']
+    """
+
+    def __init__(
+        self,
+        frame="axis",
+        origin="auto",
+        axis="auto",
+        rotation="metadata",
+        *,
+        origin_key="origin",
+        axis_key="axis",
+        rotation_key="rotation",
+        position_columns=None,
+        direction_columns=None,
+        handedness="right",
+        reference=None,
+        tol=1e-9,
+    ):
+        self.frame = frame
+        self.origin = origin
+        self.axis = axis
+        self.rotation = rotation
+        self.origin_key = origin_key
+        self.axis_key = axis_key
+        self.rotation_key = rotation_key
+        self.position_columns = position_columns
+        self.direction_columns = direction_columns
+        self.handedness = handedness
+        self.reference = reference
+        self.tol = tol
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.requires_fit = False
+        tags.input_tags.two_d_array = False
+        tags.input_tags.three_d_array = True
+        return tags
+
+    # ------------------------------------------------------------------ validation
+    def _validate_params_for(self, X):
+        if self.frame not in ("axis", "full"):
+            raise ValueError(f"frame must be 'axis' or 'full', got {self.frame!r}.")
+        _check_handedness(self.handedness)
+        _check_tol(self.tol)
+        if self.reference is not None:
+            _check_vector(self.reference, "reference", unit=True)
+        if len(X) or X.n_features:
+            _resolve_columns(self.position_columns, self.direction_columns, X.n_features)
+        self._origin_mode(X)
+        if self.frame == "axis":
+            mode = self._axis_mode(X)
+            if mode == "metadata":
+                axes = self._metadata(X, self.axis_key, (3,), "axis")
+                norms = np.linalg.norm(axes, axis=1)
+                if np.any(norms == 0):
+                    i = int(np.flatnonzero(norms == 0)[0])
+                    raise ValueError(f"Sample {i}: metadata[{self.axis_key!r}] is a zero vector.")
+            elif not isinstance(self.axis, str):
+                _check_vector(self.axis, "axis", unit=True)
+        else:
+            if isinstance(self.rotation, str):
+                if self.rotation != "metadata":
+                    raise ValueError(
+                        f"rotation must be 'metadata' or a (3, 3) array, got {self.rotation!r}."
+                    )
+                rots = self._metadata(X, self.rotation_key, (3, 3), "rotation")
+            else:
+                rot = np.asarray(self.rotation, dtype=np.float64)
+                if rot.shape != (3, 3) or not np.all(np.isfinite(rot)):
+                    raise ValueError(
+                        f"rotation must be a finite (3, 3) array, got shape {rot.shape}."
+                    )
+                rots = rot[None]
+            err = np.abs(np.swapaxes(rots, 1, 2) @ rots - np.eye(3)).max(axis=(1, 2))
+            if np.any(err > _ORTHONORMAL_TOL):
+                i = int(np.flatnonzero(err > _ORTHONORMAL_TOL)[0])
+                where = (
+                    f"Sample {i}: metadata[{self.rotation_key!r}]"
+                    if isinstance(self.rotation, str)
+                    else "rotation"
+                )
+                raise ValueError(
+                    f"{where} is not orthonormal (max |R^T R - I| = {err[i]:.3g}); its columns "
+                    "must be the frame axes in world coordinates."
+                )
+
+    def _origin_mode(self, X):
+        origin = self.origin
+        if isinstance(origin, str):
+            if origin == "auto":
+                return "metadata" if self.origin_key in X.metadata else "mean"
+            if origin == "mean":
+                return "mean"
+            if origin == "metadata":
+                self._metadata(X, self.origin_key, (3,), "origin")
+                return "metadata"
+            raise ValueError(
+                f"origin must be 'auto', 'metadata', 'mean' or a point, got {origin!r}."
+            )
+        _check_vector(origin, "origin")
+        return "constant"
+
+    def _axis_mode(self, X):
+        axis = self.axis
+        if isinstance(axis, str):
+            if axis == "auto":
+                return "metadata" if self.axis_key in X.metadata else "constant"
+            if axis == "metadata":
+                self._metadata(X, self.axis_key, (3,), "axis")
+                return "metadata"
+            raise ValueError(f"axis must be 'auto', 'metadata' or a vector, got {axis!r}.")
+        return "constant"
+
+    @staticmethod
+    def _metadata(X, key, shape, what):
+        if key not in X.metadata:
+            raise ValueError(
+                f"X has no metadata entry {key!r} for the frame {what}; available entries: "
+                f"{sorted(X.metadata)}. Attach it to the ContactSets or pass a constant {what}."
+            )
+        arr = np.asarray(X.metadata[key], dtype=np.float64)
+        if arr.shape[1:] != shape:
+            raise ValueError(
+                f"metadata[{key!r}] must have shape (n_samples, {', '.join(map(str, shape))}), "
+                f"got {arr.shape}."
+            )
+        bad = ~np.isfinite(arr.reshape(arr.shape[0], -1)).all(axis=1)
+        if np.any(bad):
+            raise ValueError(
+                f"Sample {int(np.flatnonzero(bad)[0])}: metadata[{key!r}] is not finite."
+            )
+        return arr
+
+    # ------------------------------------------------------------------ API
+    def fit(self, X, y=None):
+        """Validate the parameters and record the number of contact features.
+
+        Parameters
+        ----------
+        X : ContactSets, list of array-like of shape (n_i, d) or ndarray (n, max_n, d)
+            World-frame contact sets (with the metadata the parameters refer to).
+        y : None
+            Ignored.
+
+        Returns
+        -------
+        self : ContactFrameAligner
+            The transformer.
+        """
+        X = check_contact_sets(X)
+        self._validate_params_for(X)
+        self.n_features_in_ = X.n_features
+        return self
+
+    def transform(self, X):
+        """Express each set in its interaction frame.
+
+        Parameters
+        ----------
+        X : ContactSets, list of array-like of shape (n_i, d) or ndarray (n, max_n, d)
+            World-frame contact sets. Works without a prior :meth:`fit` (stateless); after
+            one, ``d`` must match.
+
+        Returns
+        -------
+        ContactSets
+            The sets in interaction-frame coordinates, same shape and provenance-linked to
+            ``X`` (derived :attr:`~ContactSets.source`, same :attr:`~ContactSets.indices`),
+            with metadata ``"frame_rotation"`` and ``"frame_origin"`` added.
+        """
+        X = check_contact_sets(X, n_features=getattr(self, "n_features_in_", None))
+        self._validate_params_for(X)
+        params = self.get_params()
+        tag = "ContactFrameAligner:" + joblib.hash(params)
+        if len(X) == 0:
+            metadata = dict(X.metadata)
+            metadata["frame_rotation"] = np.empty((0, 3, 3))
+            metadata["frame_origin"] = np.empty((0, 3))
+            return X.derive(X.points, tag=tag, metadata=metadata)
+        return X.map(self._align, tag=tag)
+
+    def _frames(self, X):
+        """Per-sample (rotations, origins) for validated sets ``X``."""
+        n = len(X)
+        pos_cols, _ = _resolve_columns(self.position_columns, self.direction_columns, X.n_features)
+        positions = X.points[:, pos_cols]
+        mode = self._origin_mode(X)
+        if mode == "metadata":
+            origins = np.asarray(X.metadata[self.origin_key], dtype=np.float64).reshape(n, 3)
+        elif mode == "mean":
+            origins = _set_means(positions, X.offsets)
+        else:
+            origins = np.tile(np.asarray(self.origin, dtype=np.float64), (n, 1))
+        if self.frame == "full":
+            if isinstance(self.rotation, str):
+                rots = np.array(X.metadata[self.rotation_key], dtype=np.float64).reshape(n, 3, 3)
+            else:
+                rots = np.tile(np.asarray(self.rotation, dtype=np.float64), (n, 1, 1))
+            return rots, origins
+        if self._axis_mode(X) == "metadata":
+            axes = np.asarray(X.metadata[self.axis_key], dtype=np.float64).reshape(n, 3)
+        else:
+            axis = GRAVITY if isinstance(self.axis, str) else self.axis
+            axes = np.tile(np.asarray(axis, dtype=np.float64), (n, 1))
+        # Rows the validation rejects (zero or non-finite axes) can only occur outside the
+        # requested view when a whole root is mapped; keep them finite there.
+        norms = np.linalg.norm(axes, axis=1, keepdims=True)
+        ok = np.isfinite(norms) & (norms > 0)
+        axes = np.where(ok, axes / np.where(ok, norms, 1.0), GRAVITY)
+        ref = None if self.reference is None else _check_vector(self.reference, "", unit=True)
+        rots = _axis_frames(
+            positions,
+            X.offsets,
+            origins,
+            axes,
+            handedness=self.handedness,
+            reference=ref,
+            tol=self.tol,
+        )
+        return rots, origins
+
+    def _align(self, X):
+        """The set-by-set mapping handed to :meth:`ContactSets.map`."""
+        pos_cols, dir_cols = _resolve_columns(
+            self.position_columns, self.direction_columns, X.n_features
+        )
+        rots, origins = self._frames(X)
+        # Keep rows outside a validated view finite (see _frames).
+        origins = np.where(np.isfinite(origins), origins, 0.0)
+        bad = ~np.isfinite(rots).all(axis=(1, 2))
+        rots[bad] = np.eye(3)
+        rep = np.repeat(np.arange(len(X)), X.counts)
+        rt = rots[rep]  # (n_total, 3, 3)
+        out = X.points.copy()
+        out[:, pos_cols] = np.einsum("kji,kj->ki", rt, X.points[:, pos_cols] - origins[rep])
+        for cols in dir_cols:
+            out[:, cols] = np.einsum("kji,kj->ki", rt, X.points[:, cols])
+        metadata = dict(X.metadata)
+        metadata["frame_rotation"] = rots
+        metadata["frame_origin"] = origins
+        return out, X.offsets, metadata
