@@ -271,6 +271,44 @@ class ContactSets:
             )
         return cls(values[order], offsets, metadata=metadata)
 
+    # ------------------------------------------------------------------ files
+    def save(self, path, *, compress=False):
+        """Save to a pickle-free ``.npz`` file (see :func:`skcontact.io.save_contact_sets`).
+
+        Parameters
+        ----------
+        path : str or path-like
+            Destination file.
+        compress : bool, default=False
+            Use ``numpy.savez_compressed``.
+
+        Returns
+        -------
+        path : str
+            The path written.
+        """
+        from .io._npz import save_contact_sets
+
+        return save_contact_sets(path, self, compress=compress)
+
+    @classmethod
+    def load(cls, path):
+        """Load a file written by :meth:`save` (see :func:`skcontact.io.load_contact_sets`).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The ``.npz`` file.
+
+        Returns
+        -------
+        ContactSets
+            The sets and their metadata (a new dataset: provenance is not stored).
+        """
+        from .io._npz import load_contact_sets
+
+        return load_contact_sets(path)
+
     # ------------------------------------------------------------------ conversions
     def to_list(self):
         """Return the sets as a list of ``(n_i, d)`` arrays (copies).

@@ -285,3 +285,14 @@ def test_constructor_and_metadata_errors():
 def test_empty_list_without_width_gives_empty_dataset():
     empty = check_contact_sets([])
     assert len(empty) == 0 and empty.points.shape == (0, 0)
+
+
+def test_save_load_methods_round_trip(tmp_path):
+    meta = {"origin": np.arange(6.0).reshape(2, 3), "kind": np.array(["box", "arch"])}
+    cs = ContactSets.from_list([np.ones((2, 3)), np.empty((0, 3))], metadata=meta)
+    path = tmp_path / "sets.npz"
+    cs.save(path)
+    back = ContactSets.load(path)
+    _assert_same_sets(back.to_list(), cs.to_list())
+    np.testing.assert_array_equal(back.metadata["origin"], meta["origin"])
+    np.testing.assert_array_equal(back.metadata["kind"], meta["kind"])
