@@ -8,14 +8,24 @@ from ._contact_sets import ContactSets
 from .cluster import SpectralContactClustering
 from .extraction import PointCloudContactExtractor, TactileContactExtractor
 from .frames import ContactFrameAligner
+from .kernels import (
+    BagOfContacts,
+    BhattacharyyaKernel,
+    ExpChi2Kernel,
+    NormalizedExpectedLikelihoodKernel,
+)
 from .linear_model import KernelLogisticRegression
 
 __version__ = "0.1.0.dev0"
 
 __all__ = [
+    "BagOfContacts",
+    "BhattacharyyaKernel",
     "ContactFrameAligner",
     "ContactSets",
+    "ExpChi2Kernel",
     "KernelLogisticRegression",
+    "NormalizedExpectedLikelihoodKernel",
     "PointCloudContactExtractor",
     "SpectralContactClustering",
     "TactileContactExtractor",

@@ -1,0 +1,28 @@
+"""Kernels between contact sets: the Bhattacharyya kernel and the paper's baselines.
+
+All kernels are transformers: ``fit(X)`` remembers the training sets, ``transform(X)``
+returns ``K(X, X_train)`` and ``fit_transform(X)`` the symmetric Gram matrix, ready for
+estimators with ``kernel="precomputed"``. Gram matrices of whole datasets are cached across
+cross-validation folds and calls (:func:`set_cache_limit`, :func:`cache_info`).
+"""
+
+from ._bhattacharyya import BhattacharyyaKernel, bhattacharyya_kernel
+from ._bof import BagOfContacts, ExpChi2Kernel
+from ._cache import cache_info, clear_cache, set_cache_limit
+from ._gaussian import ard_grid, build_sigma0, iso_grid, set_moments
+from ._nel import NormalizedExpectedLikelihoodKernel
+
+__all__ = [
+    "BagOfContacts",
+    "BhattacharyyaKernel",
+    "ExpChi2Kernel",
+    "NormalizedExpectedLikelihoodKernel",
+    "ard_grid",
+    "bhattacharyya_kernel",
+    "build_sigma0",
+    "cache_info",
+    "clear_cache",
+    "iso_grid",
+    "set_cache_limit",
+    "set_moments",
+]

@@ -1,0 +1,236 @@
+"""The Bhattacharyya kernel between Gaussian fits of contact sets (paper, Section 2.3)."""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+from .._contact_sets import check_contact_sets
+from ._base import _SetKernelBase
+from ._engine import gram, prepare_stats
+from ._gaussian import set_moments
+
+__all__ = ["BhattacharyyaKernel", "bhattacharyya_kernel"]
+
+
+def _check_reg_covar(reg_covar):
+    if isinstance(reg_covar, bool) or not isinstance(reg_covar, numbers.Real):
+        raise TypeError(f"reg_covar must be a real number, got {type(reg_covar).__name__}.")
+    reg = float(reg_covar)
+    if not np.isfinite(reg) or reg < 0:
+        raise ValueError(f"reg_covar must be finite and non-negative, got {reg_covar}.")
+    return reg
+
+
+class BhattacharyyaKernel(_SetKernelBase):
+    """Bhattacharyya kernel between Gaussian fits of contact sets.
+
+    Each set ``X_i`` of contacts in ``R^d`` is represented by the Gaussian
+    ``N(mu_i, Sigma_i)`` with ``mu_i`` the mean contact and
+    ``Sigma_i = C_i + Sigma0 + reg_covar * I``, where ``C_i`` is the biased covariance of the
+    contacts and ``Sigma0`` a diagonal hyperparameter covariance saying which contacts count
+    as similar (Kroemer et al., 2018, Section 2.3). The kernel is
+
+    ``k(X_i, X_j) = integral sqrt(N(x | mu_i, Sigma_i) N(x | mu_j, Sigma_j)) dx = exp(-D_B)``,
+    ``D_B = 1/8 dmu^T S^-1 dmu + 1/2 ln(det S / sqrt(det Sigma_i det Sigma_j))``,
+    ``S = (Sigma_i + Sigma_j) / 2``, ``dmu = mu_i - mu_j``,
+
+    evaluated in closed form (the paper's ``C exp(-M/4)``), in the log domain where needed:
+    values lie in ``[0, 1]``, are exactly 1 for identical Gaussians and underflow to 0 (never
+    NaN) for far-apart sets. By definition ``k(empty, empty) = 1`` and ``k(empty, X) = 0``.
+
+    ``fit`` remembers the training sets, ``transform`` returns ``K(X, X_train)`` and
+    ``fit_transform`` the symmetric Gram matrix, so the kernel composes with
+    ``SVC(kernel="precomputed")`` and
+    :class:`~skcontact.linear_model.KernelLogisticRegression` in a pipeline. When ``X`` and
+    the training sets are views of one dataset (as in cross-validation), rows of a cached
+    Gram matrix of the whole dataset are returned, identical to direct computation.
+
+    Parameters
+    ----------
+    sigma_p : float, default=0.01
+        ISO structure: standard deviation added to the first ``n_position_dims`` dimensions
+        (metres; the default 1 cm is in the middle of the paper's grid 0.5-15 cm).
+    sigma_n : float, default=0.1
+        ISO structure: standard deviation added to the remaining dimensions (unit normals;
+        the paper's grid is 0.05-1.5). ``sigma_p = sigma_n = 0`` is the Zero structure.
+    sigma0 : float or array-like of shape (d,), default=None
+        ARD structure: one standard deviation per dimension, overriding ``sigma_p`` and
+        ``sigma_n`` (see :func:`ard_grid`).
+    n_position_dims : int, default=3
+        Number of leading position dimensions of a contact (all of them when ``d`` is
+        smaller).
+    reg_covar : float, default=1e-6
+        Variance added to every dimension of every ``Sigma_i`` (as in
+        :class:`sklearn.mixture.GaussianMixture`), so that the kernel stays defined when
+        ``Sigma0`` has zeros and a set's contacts do not span all ``d`` dimensions (e.g. the
+        rank-2 covariance of contacts between two flat faces in 6-D, or a single contact).
+        It acts like a floor of ``sqrt(reg_covar)`` = 1 mm (for positions in metres) on
+        every ``sigma``: values change by a relative ``O(reg_covar / sigma^2)`` when
+        ``Sigma0`` is positive, while with ``Sigma0 = 0`` differences smaller than about
+        ``sqrt(reg_covar)`` are not resolved. With ``reg_covar=0`` a singular covariance
+        raises ``ValueError`` naming the sample.
+    n_jobs : int, default=None
+        Number of threads for large Gram matrices (joblib; ``None`` means 1 unless in a
+        :func:`joblib.parallel_config` context, ``-1`` all cores). Small problems run
+        serially.
+    cache : bool, default=True
+        Whether Gram matrices of whole datasets may be cached and sliced across folds and
+        calls (see :func:`set_cache_limit`). Results are identical either way.
+
+    Attributes
+    ----------
+    X_fit_ : ContactSets
+        The training sets.
+    fit_statistics_ : tuple of ndarray
+        Means ``(n_train, d)``, covariances ``(n_train, d, d)`` and sizes of the training
+        sets.
+    effective_params_ : tuple
+        The validated hyperparameters the kernel values depend on.
+    n_contact_features_ : int
+        Number of features per contact ``d``.
+
+    See Also
+    --------
+    bhattacharyya_kernel : The same kernel as a function.
+    iso_grid, ard_grid : The paper's hyperparameter grids.
+
+    Notes
+    -----
+    The per-set moments are computed once per call; per pair the engine factorises one
+    ``d x d`` matrix in a space whitened by ``(Sigma0 + reg_covar I)^(-1/2)`` (the kernel is
+    invariant under a common linear map), vectorised across pairs, upper triangle only,
+    threads for large matrices. Precision: about ``1e-15`` against exact arithmetic for
+    well-scaled data; when the contacts of a set spread over more than ~1e6 times
+    ``sqrt(Sigma0 + reg_covar)`` in some dimension, ``C_i + Sigma0`` is no longer resolved
+    in float64 and values between different sets lose accuracy (they stay finite and in
+    ``[0, 1]``, and identical sets still give exactly 1). Choose ``reg_covar`` on the scale
+    of the data's resolution.
+
+    References
+    ----------
+    .. [1] O. Kroemer, S. Leischnig, S. Luettgen, J. Peters, "A kernel-based approach to
+       learning contact distributions for robot manipulation tasks", Autonomous Robots,
+       2018.
+    .. [2] T. Jebara, R. Kondor, A. Howard, "Probability product kernels", JMLR 5, 2004.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcontact.kernels import BhattacharyyaKernel
+    >>> rng = np.random.default_rng(0)
+    >>> X = [rng.normal(size=(n, 6)) for n in (3, 5, 4)]
+    >>> kernel = BhattacharyyaKernel(sigma_p=0.5, sigma_n=0.5)
+    >>> K = kernel.fit_transform(X)
+    >>> K.shape, bool(np.all(np.diag(K) == 1.0)), bool(np.all(K == K.T))
+    ((3, 3), True, True)
+    >>> kernel.transform([rng.normal(size=(2, 6))]).shape
+    (1, 3)
+    """
+
+    def __init__(
+        self,
+        sigma_p=0.01,
+        sigma_n=0.1,
+        sigma0=None,
+        n_position_dims=3,
+        reg_covar=1e-6,
+        n_jobs=None,
+        cache=True,
+    ):
+        self.sigma_p = sigma_p
+        self.sigma_n = sigma_n
+        self.sigma0 = sigma0
+        self.n_position_dims = n_position_dims
+        self.reg_covar = reg_covar
+        self.n_jobs = n_jobs
+        self.cache = cache
+
+    def _set_statistics(self, X):
+        return set_moments(X)
+
+    def _effective_params(self, d):
+        diag = self._sigma0_diag(d) + _check_reg_covar(self.reg_covar)
+        return ("bhattacharyya", int(d), tuple(float(v) for v in diag))
+
+    def _compute_gram(self, stats_X, stats_Y, params, *, n_jobs):
+        diag_add = np.array(params[2], dtype=np.float64)
+        sx = prepare_stats(*stats_X, diag_add, name="X")
+        sy = None if stats_Y is None else prepare_stats(*stats_Y, diag_add, name="X_fit")
+        return gram(sx, sy, n_jobs=n_jobs)
+
+
+def bhattacharyya_kernel(
+    X,
+    Y=None,
+    *,
+    sigma_p=0.01,
+    sigma_n=0.1,
+    sigma0=None,
+    n_position_dims=3,
+    reg_covar=1e-6,
+    n_jobs=None,
+):
+    """Bhattacharyya kernel matrix between two collections of contact sets.
+
+    See :class:`BhattacharyyaKernel` for the definition and the parameters.
+
+    Parameters
+    ----------
+    X : ContactSets, list of (n_i, d) arrays, or NaN-padded (n_samples, max_n, d) array
+        First contact sets.
+    Y : same types as X, default=None
+        Second contact sets; ``None`` means ``X`` (the symmetric Gram matrix, computed
+        from its upper triangle).
+    sigma_p : float, default=0.01
+        Position standard deviation of the ISO ``Sigma0``.
+    sigma_n : float, default=0.1
+        Standard deviation of the remaining dimensions of the ISO ``Sigma0``.
+    sigma0 : float or array-like of shape (d,), default=None
+        Per-dimension standard deviations (ARD ``Sigma0``), overriding the ISO values.
+    n_position_dims : int, default=3
+        Number of leading position dimensions.
+    reg_covar : float, default=1e-6
+        Variance added to every dimension of every set's covariance.
+    n_jobs : int, default=None
+        Number of threads for large matrices.
+
+    Returns
+    -------
+    K : ndarray of shape (n_samples_X, n_samples_Y)
+        Kernel values in ``[0, 1]``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcontact.kernels import bhattacharyya_kernel
+    >>> X = [np.zeros((1, 2)), np.array([[0.0, 0.0], [1.0, 0.0]]), np.empty((0, 2))]
+    >>> bhattacharyya_kernel(X, sigma0=[1.0, 1.0]).round(3)
+    array([[1.  , 0.97, 0.  ],
+           [0.97, 1.  , 0.  ],
+           [0.  , 0.  , 1.  ]])
+    """
+    X = check_contact_sets(X)
+    est = BhattacharyyaKernel(
+        sigma_p=sigma_p,
+        sigma_n=sigma_n,
+        sigma0=sigma0,
+        n_position_dims=n_position_dims,
+        reg_covar=reg_covar,
+        n_jobs=n_jobs,
+        cache=False,
+    )
+    params = est._effective_params(X.n_features)
+    stats_X = est._set_statistics(X)
+    if Y is None:
+        return est._compute_gram(stats_X, None, params, n_jobs=n_jobs)
+    Y = check_contact_sets(Y, n_features=X.n_features, name="Y")
+    if len(Y) and len(X) and Y.n_features != X.n_features:
+        raise ValueError(
+            f"Y has contacts with {Y.n_features} features, X with {X.n_features}; they must agree."
+        )
+    diag_add = np.array(params[2], dtype=np.float64)
+    sx = prepare_stats(*stats_X, diag_add, name="X")
+    sy = prepare_stats(*est._set_statistics(Y), diag_add, name="Y")
+    return gram(sx, sy, n_jobs=n_jobs)

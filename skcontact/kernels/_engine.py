@@ -1,0 +1,417 @@
+"""Compiled (numba) loops for the Bhattacharyya kernel between Gaussian fits of contact sets.
+
+Notation. Set ``i`` has mean ``mu_i`` and covariance ``Sigma_i = C_i + D`` with ``C_i`` its
+biased contact covariance and ``D = diag(Sigma0) + reg_covar * I``. The Bhattacharyya
+coefficient is invariant under one common invertible linear map of all sets, so when ``D``
+is positive definite everything is first whitened by ``W = D^(-1/2)``:
+``mu~_i = W mu_i`` and ``Sigma~_i = W C_i W + I`` (``>= I``, hence well conditioned at any
+scale). Otherwise ``W = I`` (``Sigma~_i = C_i + D``). Per set we keep, in
+structure-of-arrays layout so that the per-pair loops vectorise across pairs,
+
+* ``H[:, i]`` -- the lower triangle of ``Sigma~_i / 2`` (packed row by row),
+* ``M[:, i]`` -- ``mu~_i``,
+* ``R[i] = sqrt(det Sigma~_i)`` and ``LR[i] = log R[i]``.
+
+Per pair only ``S = H_i + H_j = (Sigma~_i + Sigma~_j) / 2`` is factorised (square-root-free
+LDL^T, right-looking, ``d`` divisions), giving ``det S`` and ``q = dmu^T S^-1 dmu`` by the same
+forward substitution, and
+
+    k = exp(-q / 8) * sqrt(R_i R_j) / sqrt(det S)           (= exp(-D_B), clipped to <= 1).
+
+For whitened sets every pivot of every pair matrix is ``>= 1`` exactly (``S >= I``), so
+pivots are clamped at 1, which removes rounding trouble of nearly singular sets. Pairs
+involving a set whose determinant could over- or underflow, or whose whitened variances
+exceed about 1e12 (contacts spread over more than ~1e6 times ``sqrt(D)``; float64 then
+cannot resolve ``C_i + D`` any more), are flagged ``BIG`` and evaluated in the log domain
+with bounded multipliers: always finite, in ``[0, 1]``, exact on identical sets.
+
+The per-``d`` pair loops are generated (``_codegen.py`` -> ``_unrolled.py``), fully
+unrolled, and vectorise across the ``BLOCK`` pairs of one row block; ``d`` above
+``_codegen.MAX_UNROLLED_D`` uses the loop version :func:`block_generic`. Every value is
+produced by the same sequence of IEEE operations whatever the position of the pair in a
+block (fastmath is off), so values do not depend on how the Gram matrix is tiled:
+``k(i, j) == k(j, i)`` and ``k(i, i) == 1`` exactly, and slices of a Gram matrix equal
+directly computed blocks bit for bit (which the Gram cache relies on).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numba
+import numpy as np
+
+# Width of a block of pairs processed together (one SIMD-friendly inner loop).
+BLOCK = 64
+
+_NJIT = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
+
+
+@numba.njit(**_NJIT)
+def moments(points, offsets):
+    """Means and biased covariances of packed sets (two-pass; zeros for empty sets)."""
+    n = offsets.shape[0] - 1
+    d = points.shape[1]
+    means = np.zeros((n, d))
+    covs = np.zeros((n, d, d))
+    for i in range(n):
+        a = offsets[i]
+        b = offsets[i + 1]
+        cnt = b - a
+        if cnt == 0:
+            continue
+        for r in range(a, b):
+            for k in range(d):
+                means[i, k] += points[r, k]
+        for k in range(d):
+            means[i, k] /= cnt
+        if cnt == 1:
+            continue
+        for r in range(a, b):
+            for k in range(d):
+                dk = points[r, k] - means[i, k]
+                for m in range(k + 1):
+                    covs[i, k, m] += dk * (points[r, m] - means[i, m])
+        for k in range(d):
+            for m in range(k + 1):
+                v = covs[i, k, m] / cnt
+                covs[i, k, m] = v
+                covs[i, m, k] = v
+    return means, covs
+
+
+@numba.njit(**_NJIT)
+def block_generic(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
+    """``det S``, ``-q / 8`` and ``sqrt(R_i R_j) / sqrt(det S)`` for pairs ``(i, j0 + t)``.
+
+    The same operations as the unrolled ``_unrolled.block_d*`` functions, as loops (used for
+    ``d`` above ``_codegen.MAX_UNROLLED_D``).
+    """
+    d = Mx.shape[0]
+    ntri = (d * (d + 1)) // 2
+    A = np.empty(ntri)
+    bb = np.empty(d)
+    lv = np.empty(d)
+    for t in range(BLOCK):
+        j = j0 + t
+        for e in range(ntri):
+            A[e] = Hx[e, i] + Hy[e, j]
+        for k in range(d):
+            bb[k] = Mx[k, i] - My[k, j]
+        det_ = 1.0
+        q_ = 0.0
+        for k in range(d):
+            kk = (k * (k + 1)) // 2 + k
+            A[kk] = max(A[kk], floor)
+            iv = 1.0 / A[kk]
+            det_ *= A[kk]
+            q_ += bb[k] * bb[k] * iv
+            for m in range(k + 1, d):
+                base = (m * (m + 1)) // 2
+                lv[m] = A[base + k] * iv
+                bb[m] -= lv[m] * bb[k]
+                for c in range(k + 1, m + 1):
+                    A[base + c] -= lv[m] * A[(c * (c + 1)) // 2 + k]
+        det[t] = det_
+        expo[t] = -0.125 * q_
+        ratio[t] = math.sqrt(Rx[i] * Ry[j]) / math.sqrt(det_)
+
+
+@numba.njit(**_NJIT)
+def _ldl_log_xy(Hx, Mx, i, Hy, My, j, d, work, floor):
+    """One pair in the log domain: returns ``(log det S, quad, smallest pivot)``.
+
+    Used for sets of extreme scale or conditioning. Pivots are clamped at ``floor`` (the
+    exact lower bound 1 of whitened pair matrices) and multipliers at their exact bound
+    ``|l_mk| <= sqrt(S_mm / p_k)``, so that rounding in nearly singular matrices cannot
+    overflow: the result is always finite. Stops early (returning the non-positive pivot)
+    when ``S`` is not positive definite.
+    """
+    ntri = (d * (d + 1)) // 2
+    A = work[:ntri]
+    bb = work[ntri : ntri + d]
+    dg = work[ntri + d : ntri + 2 * d]
+    for e in range(ntri):
+        A[e] = Hx[e, i] + Hy[e, j]
+    for k in range(d):
+        bb[k] = Mx[k, i] - My[k, j]
+        dg[k] = A[(k * (k + 1)) // 2 + k]
+    logdet = 0.0
+    quad = 0.0
+    minpiv = np.inf
+    for k in range(d):
+        kk = (k * (k + 1)) // 2 + k
+        p = max(A[kk], floor)
+        minpiv = min(minpiv, p)
+        if not p > 0.0:
+            return logdet, quad, minpiv
+        logdet += math.log(p)
+        inv = 1.0 / p
+        quad += bb[k] * bb[k] * inv
+        for m in range(k + 1, d):
+            base = (m * (m + 1)) // 2
+            lim = math.sqrt(dg[m] * inv)
+            lm = min(max(A[base + k] * inv, -lim), lim)
+            bb[m] -= lm * bb[k]
+            for c in range(k + 1, m + 1):
+                A[base + c] -= lm * A[(c * (c + 1)) // 2 + k]
+    return logdet, quad, minpiv
+
+
+@numba.njit(**_NJIT)
+def finish_block(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j0, expo, ratio, vals, work, floor):
+    """Kernel values ``exp(expo) * ratio`` of pairs ``(i, j0 + t)``; empty and extreme sets."""
+    special = Ex[i] | Bx[i]
+    for t in range(BLOCK):
+        special |= Ey[j0 + t] | By[j0 + t]
+    if special == 0:
+        # Common case: no empty set, no extreme scale in this block.
+        for t in range(BLOCK):
+            vals[t] = min(math.exp(expo[t]) * ratio[t], 1.0)
+        return
+    d = Mx.shape[0]
+    for t in range(BLOCK):
+        j = j0 + t
+        if Ex[i] == 1 or Ey[j] == 1:
+            vals[t] = 1.0 if (Ex[i] == 1 and Ey[j] == 1) else 0.0
+        elif Bx[i] == 1 or By[j] == 1:
+            # Extreme scales: the same factorisation in the log domain.
+            logdet, q, _ = _ldl_log_xy(Hx, Mx, i, Hy, My, j, d, work, floor)
+            v = math.exp(-0.125 * q + (0.5 * (LRx[i] + LRy[j]) - 0.5 * logdet))
+            vals[t] = min(v, 1.0) if v >= 0.0 else 0.0
+        else:
+            vals[t] = min(math.exp(expo[t]) * ratio[t], 1.0)
+
+
+@numba.njit(**_NJIT)
+def prepare_arrays(means, covs, counts, diag_add, whiten, npad):
+    """Whitened, halved covariances ``H`` and whitened means ``M`` (padded to ``npad``)."""
+    n, d = means.shape
+    ntri = (d * (d + 1)) // 2
+    H = np.zeros((ntri, npad))
+    M = np.zeros((d, npad))
+    E = np.zeros(npad, dtype=np.uint8)
+    w = np.ones(d)
+    if whiten:
+        for k in range(d):
+            w[k] = 1.0 / math.sqrt(diag_add[k])
+    # Padding columns and empty sets get Sigma~ = I (harmless dummies).
+    for j in range(npad):
+        for k in range(d):
+            H[(k * (k + 1)) // 2 + k, j] = 0.5
+    for i in range(n):
+        if counts[i] == 0:
+            E[i] = 1
+            continue
+        for k in range(d):
+            M[k, i] = w[k] * means[i, k]
+            base = (k * (k + 1)) // 2
+            for m in range(k + 1):
+                v = w[k] * covs[i, k, m] * w[m]
+                if m == k:
+                    v = v + 1.0 if whiten else v + diag_add[k]
+                H[base + m, i] = 0.5 * v
+    return H, M, E
+
+
+@numba.njit(**_NJIT)
+def finalize_stats(H, M, E, det, n, floor):
+    """``R``, ``LR``, ``BIG`` from the diagonal determinants; index of a bad set or -1."""
+    d = M.shape[0]
+    npad = H.shape[1]
+    R = np.ones(npad)
+    LR = np.zeros(npad)
+    BIG = np.zeros(npad, dtype=np.uint8)
+    work = np.empty((d * (d + 1)) // 2 + 2 * d)
+    # Beyond this trace of Sigma~ the direct path could overflow (det S <= trace^d), or, for
+    # whitened sets (eigenvalues >= 1), rounding in the factorisation (about 1e-16 * trace)
+    # would no longer be small against the pivots.
+    big_trace = min(10.0 ** (290.0 / d), 1e12 if floor >= 1.0 else np.inf)
+    tiny = 10.0 ** (-290.0 / d)
+    bad = -1
+    for i in range(n):
+        if E[i] == 1:
+            continue
+        trace = 0.0
+        for k in range(d):
+            trace += 2.0 * H[(k * (k + 1)) // 2 + k, i]
+        logdet, _, minpiv = _ldl_log_xy(H, M, i, H, M, i, d, work, floor)
+        if not (minpiv > 0.0) or not np.isfinite(trace) or not np.isfinite(logdet):
+            if bad < 0:
+                bad = i
+            continue
+        R[i] = math.sqrt(det[i])
+        LR[i] = 0.5 * logdet
+        # Sets whose determinants (or those of their pair matrices, whose eigenvalues lie
+        # between the smallest pivot and the trace) could leave the floating-point range are
+        # evaluated in the log domain.
+        if trace > big_trace or minpiv < tiny or not (det[i] > 0.0) or not np.isfinite(det[i]):
+            BIG[i] = 1
+    return R, LR, BIG, bad
+
+
+MIRROR_ROWS = 64
+
+
+@numba.njit(**_NJIT)
+def mirror_strip(out, r0, r1):
+    """Copy the upper-triangle strip of rows ``r0 <= a < r1`` into the lower triangle."""
+    n = out.shape[1]
+    for a in range(r0, r1):
+        for b in range(a + 1, r1):
+            out[b, a] = out[a, b]
+    for j in range(r1, n):
+        dst = out[j]
+        for a in range(r0, r1):
+            dst[a] = out[a, j]
+
+
+@numba.njit(**_NJIT)
+def take_rows_cols(K, rows, cols):
+    """``K[np.ix_(rows, cols)]`` (a copy), several times faster than NumPy's fancy indexing."""
+    out = np.empty((rows.shape[0], cols.shape[0]))
+    for a in range(rows.shape[0]):
+        src = K[rows[a]]
+        dst = out[a]
+        for b in range(cols.shape[0]):
+            dst[b] = src[cols[b]]
+    return out
+
+
+# ---------------------------------------------------------------------------- Python drivers
+
+# Below this many pairs the serial loop is used: starting a thread pool and dispatching row
+# blocks costs on the order of a millisecond, the time of ~1e5 pairs (the benchmark prints
+# 1- and 2-thread timings; on a machine without idle cores threads do not pay at any size).
+PARALLEL_MIN_PAIRS = 200_000
+
+
+def _functions(d):
+    from . import _unrolled
+
+    return _unrolled.FUNCTIONS.get(d, _unrolled.GENERIC)
+
+
+class SetStats:
+    """Prepared per-set statistics for one ``D = diag(Sigma0) + reg_covar * I``."""
+
+    __slots__ = ("BIG", "E", "H", "LR", "M", "R", "SC", "d", "floor", "n")
+
+    def __init__(self, H, M, R, LR, E, BIG, n, d, floor):
+        self.H, self.M, self.R, self.LR, self.E, self.BIG = H, M, R, LR, E, BIG
+        self.n, self.d, self.floor = n, d, floor
+        # SC[j] = number of special (empty or extreme) sets before column j: a block of
+        # columns needs the slow path only when SC differs across it.
+        self.SC = np.zeros(H.shape[1] + 1, dtype=np.int64)
+        np.cumsum((E | BIG) != 0, out=self.SC[1:])
+
+    def arrays(self):
+        return self.H, self.M, self.R, self.LR, self.E, self.BIG, self.SC
+
+    @property
+    def nbytes(self):
+        return sum(a.nbytes for a in self.arrays())
+
+
+def prepare_stats(means, covs, counts, diag_add, *, name="X", sample_ids=None):
+    """Whiten and factorise the set covariances once per hyperparameter setting.
+
+    Raises ``ValueError`` naming the sample when a covariance ``C_i + D`` is not positive
+    definite (only possible when ``D`` has zeros, i.e. ``reg_covar = 0``).
+    """
+    n, d = means.shape
+    diag_add = np.ascontiguousarray(diag_add, dtype=np.float64)
+    whiten = bool(np.all(diag_add > 0.0))
+    # Padding: a whole number of blocks plus one, so that symmetric rows may start anywhere.
+    npad = (-(-n // BLOCK) + 1) * BLOCK
+    H, M, E = prepare_arrays(
+        np.ascontiguousarray(means),
+        np.ascontiguousarray(covs),
+        np.ascontiguousarray(counts, dtype=np.int64),
+        diag_add,
+        whiten,
+        npad,
+    )
+    # Whitened covariances are >= I, so every pivot of every pair matrix is >= 1 exactly;
+    # clamping at 1 only removes rounding errors of ill-conditioned sets.
+    floor = 1.0 if whiten else 0.0
+    det = np.ones(npad)
+    _functions(d)[1](H, M, n, det, floor)
+    R, LR, BIG, bad = finalize_stats(H, M, E, det, n, floor)
+    if bad >= 0:
+        sample = bad if sample_ids is None else int(sample_ids[bad])
+        raise ValueError(
+            f"{name}: sample {sample} gives a covariance C_i + Sigma0 + reg_covar * I that is not "
+            "positive definite or not finite (its contacts do not span all "
+            f"{d} dimensions and Sigma0 + reg_covar * I is singular there, or the values are too "
+            "large). Use reg_covar > 0 or a positive Sigma0 in those dimensions."
+        )
+    return SetStats(H, M, R, LR, E, BIG, n, d, floor)
+
+
+def _symmetric_row_splits(n, n_tasks):
+    # Row i of the upper triangle holds n - i pairs; split into chunks of equal work.
+    rows = np.arange(n + 1, dtype=np.float64)
+    cum = rows * n - rows * (rows - 1) / 2.0
+    targets = np.linspace(0.0, cum[-1], n_tasks + 1)
+    bounds = np.unique(np.searchsorted(cum, targets).clip(0, n))
+    bounds[0], bounds[-1] = 0, n
+    return [(int(a), int(b)) for a, b in itertools.pairwise(bounds) if b > a]
+
+
+def _even_splits(n, n_tasks):
+    bounds = np.unique(np.linspace(0, n, n_tasks + 1).astype(np.int64))
+    return [(int(a), int(b)) for a, b in itertools.pairwise(bounds) if b > a]
+
+
+def gram_block(sx, sy, r0, r1):
+    """Rows ``r0:r1`` of ``K(X, Y)`` as a new array (a self-contained task, e.g. for dask)."""
+    out = np.empty((r1 - r0, sy.n))
+    rows = _functions(sx.d)[0]
+    rows(*sx.arrays(), *sy.arrays(), sy.n, r0, r1, False, out, r0, sx.floor)
+    return out
+
+
+def gram(sx, sy=None, *, n_jobs=None):
+    """Kernel matrix between prepared statistics (symmetric Gram when ``sy`` is None).
+
+    The symmetric case computes the upper triangle only and mirrors it. Large problems are
+    split into row blocks of equal work run on joblib threads (the compiled loops release
+    the GIL); the output is the only large allocation.
+    """
+    from joblib import Parallel, delayed, effective_n_jobs
+
+    symmetric = sy is None
+    sy = sx if symmetric else sy
+    if sx.d != sy.d or sx.floor != sy.floor:
+        raise ValueError("Statistics prepared for different dimensions or hyperparameters.")
+    n, m = sx.n, sy.n
+    out = np.empty((n, m))
+    if n == 0 or m == 0:
+        return out
+    rows = _functions(sx.d)[0]
+    pairs = n * (n + 1) // 2 if symmetric else n * m
+    n_threads = effective_n_jobs(n_jobs) if pairs >= PARALLEL_MIN_PAIRS else 1
+    n_threads = max(1, min(n_threads, n))
+    ax, ay = sx.arrays(), sy.arrays()
+
+    def task(a, b):
+        if not symmetric:
+            rows(*ax, *ay, m, a, b, False, out, 0, sx.floor)
+            return
+        # Upper triangle in strips of MIRROR_ROWS rows, each mirrored while still in cache.
+        # A strip's mirror writes only columns of its own rows: tasks never overlap.
+        for c0 in range(a, b, MIRROR_ROWS):
+            c1 = min(c0 + MIRROR_ROWS, b)
+            rows(*ax, *ay, m, c0, c1, True, out, 0, sx.floor)
+            mirror_strip(out, c0, c1)
+
+    if n_threads == 1:
+        task(0, n)
+        return out
+    n_tasks = 4 * n_threads
+    splits = _symmetric_row_splits(n, n_tasks) if symmetric else _even_splits(n, n_tasks)
+    with Parallel(n_jobs=n_threads, backend="threading") as parallel:
+        parallel(delayed(task)(a, b) for a, b in splits)
+    return out
