@@ -15,6 +15,7 @@ from .kernels import (
     NormalizedExpectedLikelihoodKernel,
 )
 from .linear_model import KernelLogisticRegression
+from .placement import PlacementSearch
 
 __version__ = "0.1.0.dev0"
 
@@ -26,6 +27,7 @@ __all__ = [
     "ExpChi2Kernel",
     "KernelLogisticRegression",
     "NormalizedExpectedLikelihoodKernel",
+    "PlacementSearch",
     "PointCloudContactExtractor",
     "SpectralContactClustering",
     "TactileContactExtractor",
