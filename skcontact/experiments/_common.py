@@ -1,0 +1,148 @@
+"""Shared pieces of the experiments: the paper's grids, learning curves, figures."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+from ._report import learning_curve_table
+
+#: The paper's ISO grid (Section 3.1.2): sigma_p in metres, sigma_n dimensionless.
+PAPER_SIGMA_P = (0.005, 0.01, 0.025, 0.05, 0.10, 0.15)
+PAPER_SIGMA_N = (0.05, 0.1, 0.25, 0.5, 1.0, 1.5)
+
+
+def iso_param_grid(prefix, sigma_p=PAPER_SIGMA_P, sigma_n=PAPER_SIGMA_N):
+    """GridSearchCV grid over ``<prefix>__sigma_p`` x ``<prefix>__sigma_n``."""
+    return {f"{prefix}__sigma_p": list(sigma_p), f"{prefix}__sigma_n": list(sigma_n)}
+
+
+def run_learning_curves(
+    methods,
+    y,
+    *,
+    train_sizes,
+    cv,
+    n_resamples,
+    inner_cv,
+    fix_params_above,
+    n_jobs,
+    random_state,
+    progress,
+):
+    """Run :func:`contact_learning_curve` for several methods on the same splits.
+
+    Parameters
+    ----------
+    methods : dict of str to (estimator, X, param_grid)
+        Method name -> the estimator, its input and its grid (``None`` for no search).
+    y : ndarray
+        Labels shared by all methods.
+
+    Returns
+    -------
+    curves : dict of str to learning-curve result
+    seconds : dict of str to float
+    """
+    from ..model_selection import contact_learning_curve
+
+    curves, seconds = {}, {}
+    for name, (estimator, X, grid) in methods.items():
+        start = time.perf_counter()
+        curves[name] = contact_learning_curve(
+            estimator,
+            X,
+            y,
+            train_sizes=train_sizes,
+            n_resamples=n_resamples,
+            cv=cv,
+            param_grid=grid,
+            inner_cv=inner_cv,
+            fix_params_above=fix_params_above,
+            n_jobs=n_jobs,
+            random_state=random_state,
+            progress=progress,
+        )
+        seconds[name] = time.perf_counter() - start
+    return curves, seconds
+
+
+def curves_data(curves, seconds):
+    """JSON-ready dictionary of several learning curves."""
+    return {
+        name: {
+            "train_sizes": np.asarray(c.train_sizes).tolist(),
+            "mean_accuracy": np.asarray(c.mean_accuracy).tolist(),
+            "stderr_accuracy": np.asarray(c.stderr_accuracy).tolist(),
+            "selected_params": [_plain(p) for p in c.selected_params],
+            "seconds": seconds[name],
+        }
+        for name, c in curves.items()
+    }
+
+
+def _plain(record):
+    out = {}
+    for key, value in dict(record).items():
+        if isinstance(value, dict):
+            value = {k: _plain_value(v) for k, v in value.items()}
+        else:
+            value = _plain_value(value)
+        out[key] = value
+    return out
+
+
+def _plain_value(value):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def accuracy_at(curve, size):
+    """Mean accuracy (%) of a learning curve at one training size (``nan`` if absent)."""
+    sizes = list(np.asarray(curve.train_sizes))
+    if size not in sizes:
+        return float("nan")
+    return 100 * float(np.asarray(curve.mean_accuracy)[sizes.index(size)])
+
+
+def save_learning_curve_figure(curves, path, title):
+    """Plot learning curves with standard-error bars to ``path``; return ``path`` or ``None``.
+
+    Returns ``None`` (and writes nothing) when matplotlib is not installed.
+    """
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return None
+    from ..plotting import plot_learning_curves
+
+    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    plot_learning_curves(curves, ax=ax)
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def table_of(curves):
+    """The learning-curve table (mean ± standard error, %)."""
+    return learning_curve_table(curves)
+
+
+def have_matplotlib():
+    """Whether matplotlib can be imported (figures are skipped otherwise)."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        return False
+    return True

@@ -1,0 +1,126 @@
+"""Lifting experiment (paper Section 3.2, Fig. 10): hand vs object frame, Pos vs PosNorm."""
+
+from __future__ import annotations
+
+import os
+import time
+
+from sklearn.model_selection import StratifiedKFold
+from sklearn.pipeline import make_pipeline
+
+from ._common import (
+    PAPER_SIGMA_N,
+    PAPER_SIGMA_P,
+    accuracy_at,
+    curves_data,
+    run_learning_curves,
+    save_learning_curve_figure,
+)
+from ._report import ExperimentResult, learning_curve_table
+
+PAPER = (
+    "60 real lifts, 10-fold CV: Obj-PosNorm 89.3 % vs Obj-Pos 82.7 % at 40 training samples; "
+    "object-relative frames beat hand-relative ones (Fig. 10); 85.93 % at 30 samples (abstract)."
+)
+
+
+def positions_only(X):
+    """Keep the three position columns of every contact (the paper's "Pos" representation)."""
+    return X.derive(X.points[:, :3], tag="positions-only")
+
+
+def conditions(contacts):
+    """The four contact representations of the lifting experiment, as ContactSets."""
+    from ..frames import ContactFrameAligner
+
+    hand = ContactFrameAligner(frame="full", origin="metadata", rotation="metadata")
+    obj = ContactFrameAligner(
+        frame="axis", origin="metadata", origin_key="object_origin", axis="metadata"
+    )
+    X_hand = hand.fit_transform(contacts)
+    X_obj = obj.fit_transform(contacts)
+    return {
+        "Hand-Pos": positions_only(X_hand),
+        "Hand-PosNorm": X_hand,
+        "Obj-Pos": positions_only(X_obj),
+        "Obj-PosNorm": X_obj,
+    }
+
+
+def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_results", progress=None):
+    """Re-run the lifting experiment on :func:`skcontact.datasets.make_lifting`.
+
+    Parameters
+    ----------
+    quick : bool, default=False
+        Fewer folds, sizes and resamples and a smaller grid.
+    n_jobs : int, default=None
+        Parallel jobs of the learning-curve protocol.
+    random_state : int, default=0
+        Seed of the dataset and the protocol.
+    output_dir : str, default="skcontact_results"
+        Folder for the figure.
+    progress : bool or None, default=None
+        Progress bar setting passed to the protocol.
+
+    Returns
+    -------
+    ExperimentResult
+        Learning-curve table per condition, data and figure.
+    """
+    from .. import BhattacharyyaKernel, KernelLogisticRegression
+    from ..datasets import make_lifting
+
+    start = time.perf_counter()
+    data = make_lifting(n_samples=60, random_state=random_state)
+    y = data.target
+    if quick:
+        sizes, folds, resamples = [10, 40], 3, 3
+        grid_p, grid_n = PAPER_SIGMA_P[1::2], PAPER_SIGMA_N[1::2]
+    else:
+        sizes, folds, resamples = [10, 20, 30, 40, 54], 10, 25
+        grid_p, grid_n = PAPER_SIGMA_P, PAPER_SIGMA_N
+    methods = {}
+    for name, X in conditions(data.contacts).items():
+        estimator = make_pipeline(
+            BhattacharyyaKernel(), KernelLogisticRegression(C=10.0, kernel="precomputed")
+        )
+        grid = {"bhattacharyyakernel__sigma_p": list(grid_p)}
+        if X.n_features > 3:
+            grid["bhattacharyyakernel__sigma_n"] = list(grid_n)
+        methods[name] = (estimator, X, grid)
+    cv = StratifiedKFold(folds, shuffle=True, random_state=random_state)
+    curves, seconds = run_learning_curves(
+        methods,
+        y,
+        train_sizes=sizes,
+        cv=cv,
+        n_resamples=resamples,
+        inner_cv=5,
+        fix_params_above=None,
+        n_jobs=n_jobs,
+        random_state=random_state,
+        progress=progress,
+    )
+    result = ExperimentResult(name="lifting", paper=PAPER)
+    result.tables.append(
+        ("Accuracy (%) on make_lifting, mean ± s.e.:", learning_curve_table(curves))
+    )
+    at40 = {name: accuracy_at(c, 40) for name, c in curves.items()}
+    result.tables.append(
+        (
+            "At 40 training samples (ours vs paper):",
+            "  ".join(f"{k} {v:.1f} %" for k, v in at40.items())
+            + "   | paper: Obj-PosNorm 89.3 %, Obj-Pos 82.7 %",
+        )
+    )
+    result.data = {"curves": curves_data(curves, seconds), "quick": quick}
+    fig = save_learning_curve_figure(
+        curves,
+        os.path.join(output_dir, "lifting_learning_curves.png"),
+        "Lifting: interaction frames and representations (cf. paper Fig. 10)",
+    )
+    if fig:
+        result.figures.append(fig)
+    result.seconds = time.perf_counter() - start
+    return result

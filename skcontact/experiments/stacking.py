@@ -1,0 +1,116 @@
+"""Stacking experiment (paper Section 3.3, Fig. 12): Zero vs ISO vs ARD hyperparameters."""
+
+from __future__ import annotations
+
+import os
+import time
+
+from sklearn.model_selection import StratifiedKFold
+from sklearn.pipeline import make_pipeline
+
+from ._common import accuracy_at, curves_data, run_learning_curves, save_learning_curve_figure
+from ._report import ExperimentResult, learning_curve_table
+
+#: The stacking grids of the paper (Section 3.3.1): zero included, positions in metres.
+STACKING_SIGMA_P = (0.0, 0.005, 0.01, 0.025, 0.05, 0.10)
+STACKING_SIGMA_N = (0.0, 0.05, 0.1, 0.25, 0.5, 1.0)
+
+PAPER = (
+    "60 real scenes, 10-fold CV: ARD > ISO > Zero at every size (Fig. 12); 97.5 % accuracy "
+    "with 30 training samples (abstract)."
+)
+
+
+def _methods(X, klr_c):
+    from .. import BhattacharyyaKernel, KernelLogisticRegression
+    from ..kernels import ard_grid
+
+    def pipe(**kernel_params):
+        return make_pipeline(
+            BhattacharyyaKernel(**kernel_params),
+            KernelLogisticRegression(C=klr_c, kernel="precomputed"),
+        )
+
+    iso = {
+        "bhattacharyyakernel__sigma_p": list(STACKING_SIGMA_P),
+        "bhattacharyyakernel__sigma_n": list(STACKING_SIGMA_N),
+    }
+    ard = {
+        "bhattacharyyakernel__sigma0": ard_grid(
+            position_values=(0.0, 0.10), normal_values=(0.0, 1.0)
+        )
+    }
+    return {
+        "Zero": (pipe(sigma_p=0.0, sigma_n=0.0), X, None),
+        "ISO": (pipe(), X, iso),
+        "ARD": (pipe(), X, ard),
+    }
+
+
+def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_results", progress=None):
+    """Re-run the stacking experiment on :func:`skcontact.datasets.make_stacking`.
+
+    Parameters
+    ----------
+    quick : bool, default=False
+        Fewer folds, sizes and resamples (a first look in seconds).
+    n_jobs : int, default=None
+        Parallel jobs of the learning-curve protocol.
+    random_state : int, default=0
+        Seed of the dataset and the protocol.
+    output_dir : str, default="skcontact_results"
+        Folder for the figure.
+    progress : bool or None, default=None
+        Progress bar setting passed to the protocol.
+
+    Returns
+    -------
+    ExperimentResult
+        Learning-curve table per hyperparameter structure, data and figure.
+    """
+    from ..datasets import make_stacking
+    from ..frames import ContactFrameAligner
+
+    start = time.perf_counter()
+    data = make_stacking(n_samples=60, random_state=random_state)
+    aligner = ContactFrameAligner(frame="axis", origin="metadata", axis="metadata")
+    X = aligner.fit_transform(data.contacts)
+    y = data.target
+    if quick:
+        sizes, folds, resamples = [10, 30], 3, 3
+    else:
+        sizes, folds, resamples = [5, 10, 20, 30, 40, 54], 10, 25
+    cv = StratifiedKFold(folds, shuffle=True, random_state=random_state)
+    curves, seconds = run_learning_curves(
+        _methods(X, klr_c=10.0),
+        y,
+        train_sizes=sizes,
+        cv=cv,
+        n_resamples=resamples,
+        inner_cv=5,
+        fix_params_above=None,
+        n_jobs=n_jobs,
+        random_state=random_state,
+        progress=progress,
+    )
+    result = ExperimentResult(name="stacking", paper=PAPER)
+    result.tables.append(
+        ("Accuracy (%) on make_stacking, mean ± s.e.:", learning_curve_table(curves))
+    )
+    ours30 = {name: accuracy_at(c, 30) for name, c in curves.items()}
+    result.tables.append(
+        (
+            "At 30 training samples (ours vs paper):",
+            "  ".join(f"{k} {v:.1f} %" for k, v in ours30.items()) + "   | paper: 97.5 % (ARD)",
+        )
+    )
+    result.data = {"curves": curves_data(curves, seconds), "quick": quick}
+    fig = save_learning_curve_figure(
+        curves,
+        os.path.join(output_dir, "stacking_learning_curves.png"),
+        "Stacking: hyperparameter structures (cf. paper Fig. 12)",
+    )
+    if fig:
+        result.figures.append(fig)
+    result.seconds = time.perf_counter() - start
+    return result
