@@ -32,13 +32,20 @@ _TANGENT_ANGLE = 1e-5  # smallest usable angle between a direction and the norma
 class GraspQuality(NamedTuple):
     """Epsilon and volume quality of a grasp (fields are floats or arrays of floats).
 
-    Attributes
+    Parameters
     ----------
     epsilon : float or ndarray
         Distance from the origin to the nearest facet of the grasp wrench space when the
         origin lies strictly inside it (force closure), else ``0.0``.
     volume : float or ndarray
         6-D volume of the grasp wrench space (``0.0`` when it is degenerate).
+
+    Examples
+    --------
+    >>> from skcontact.datasets import GraspQuality
+    >>> q = GraspQuality(epsilon=0.1, volume=0.2)
+    >>> q.epsilon >= 0.07 and q.volume >= 0.1
+    True
     """
 
     epsilon: float

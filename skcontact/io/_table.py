@@ -412,10 +412,6 @@ def write_contacts_csv(path, X, columns=None, *, sample_column="sample", metadat
     metadata : bool, default=True
         Write per-sample metadata columns (``"meta:<name>"``).
 
-    Returns
-    -------
-    None
-
     See Also
     --------
     read_contacts_csv : The inverse.
@@ -472,6 +468,15 @@ def read_contacts_csv(
     --------
     write_contacts_csv : Writes such files.
     from_dataframe : The conversion rules.
+
+    Examples
+    --------
+    >>> import io
+    >>> from skcontact.io import read_contacts_csv
+    >>> text = "grasp,x,y,z\\n0,0.0,0.1,0.2\\n0,0.1,0.1,0.2\\n2,0.3,0.0,0.0\\n"
+    >>> X = read_contacts_csv(io.StringIO(text), sample_column="grasp")
+    >>> X.counts.tolist()
+    [2, 0, 1]
     """
     pd = _import_pandas()
     read_csv_kwargs.setdefault("keep_default_na", False)
@@ -504,13 +509,18 @@ def write_contacts_parquet(path, X, columns=None, *, sample_column="sample", met
     metadata : bool, default=True
         Write per-sample metadata columns.
 
-    Returns
-    -------
-    None
-
     See Also
     --------
     read_contacts_parquet : The inverse.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcontact.io import read_contacts_parquet, write_contacts_parquet
+    >>> path = getfixture("tmp_path") / "contacts.parquet"  # doctest: +SKIP
+    >>> write_contacts_parquet(path, [np.zeros((2, 3))])  # doctest: +SKIP
+    >>> read_contacts_parquet(path).counts.tolist()  # doctest: +SKIP
+    [2]
     """
     _import_pandas()
     _require_pyarrow()
@@ -538,6 +548,15 @@ def read_contacts_parquet(
     See Also
     --------
     write_contacts_parquet : Writes such files.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcontact.io import read_contacts_parquet, write_contacts_parquet
+    >>> path = getfixture("tmp_path") / "contacts.parquet"  # doctest: +SKIP
+    >>> write_contacts_parquet(path, [np.zeros((1, 3)), np.ones((2, 3))])  # doctest: +SKIP
+    >>> read_contacts_parquet(path).counts.tolist()  # doctest: +SKIP
+    [1, 2]
     """
     pd = _import_pandas()
     _require_pyarrow()
