@@ -34,6 +34,8 @@ PUBLIC_MODULES = (
     "skcontact.kernels",
     "skcontact.linear_model",
     "skcontact.cluster",
+    "skcontact.kernel_approximation",
+    "skcontact.placement",
     "skcontact.model_selection",
     "skcontact.datasets",
     "skcontact.plotting",

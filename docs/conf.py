@@ -125,6 +125,8 @@ PUBLIC_MODULES = (
     "skcontact.extraction",
     "skcontact.linear_model",
     "skcontact.cluster",
+    "skcontact.kernel_approximation",
+    "skcontact.placement",
 )
 
 

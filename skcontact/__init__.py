@@ -8,6 +8,7 @@ from ._contact_sets import ContactSets
 from .cluster import SpectralContactClustering
 from .extraction import PointCloudContactExtractor, TactileContactExtractor
 from .frames import ContactFrameAligner
+from .kernel_approximation import ContactNystroem
 from .kernels import (
     BagOfContacts,
     BhattacharyyaKernel,
@@ -23,6 +24,7 @@ __all__ = [
     "BagOfContacts",
     "BhattacharyyaKernel",
     "ContactFrameAligner",
+    "ContactNystroem",
     "ContactSets",
     "ExpChi2Kernel",
     "KernelLogisticRegression",

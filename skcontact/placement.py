@@ -82,7 +82,7 @@ class PlacementResult:
     All per-candidate arrays are in strip order (``offsets`` increasing); ``ranking`` lists the
     candidates from most to least probably stable.
 
-    Attributes
+    Parameters
     ----------
     offsets : ndarray of shape (n_candidates,)
         Signed horizontal position of each candidate along the strip, metres from its centre.
@@ -108,6 +108,13 @@ class PlacementResult:
         Candidate indices by decreasing probability (ties: closer to the strip centre first).
     block_cloud : ndarray of shape (n_points, 6)
         The block cloud given to the search (its original pose).
+
+    Examples
+    --------
+    >>> result = search.search(block_cloud, scene_cloud)  # doctest: +SKIP
+    >>> result.best_translation, result.probabilities.max()  # doctest: +SKIP
+
+    See :class:`PlacementSearch` for a complete, runnable example.
     """
 
     offsets: np.ndarray
@@ -508,7 +515,7 @@ TOWER_SEQUENCES = (
 class TowerResult:
     """Outcome of :func:`build_towers`.
 
-    Attributes
+    Parameters
     ----------
     towers : list of list of Block
         Per tower, the blocks standing at the end (world coordinates).
@@ -524,6 +531,13 @@ class TowerResult:
         Placements after which the tower stood.
     n_attempted : int
         Placements attempted.
+
+    Examples
+    --------
+    >>> result = build_towers(PlacementSearch(classifier))  # doctest: +SKIP
+    >>> f"{result.n_placed} of {result.n_attempted} blocks placed"  # doctest: +SKIP
+
+    See :func:`build_towers` for a complete, runnable example.
     """
 
     towers: list
@@ -598,6 +612,20 @@ def build_towers(
     -------
     TowerResult
         The towers, per-placement records and the counts.
+
+    Examples
+    --------
+    >>> from sklearn.pipeline import make_pipeline
+    >>> from skcontact import BhattacharyyaKernel, ContactFrameAligner, KernelLogisticRegression
+    >>> from skcontact.datasets import make_stacking
+    >>> from skcontact.placement import PlacementSearch, build_towers
+    >>> data = make_stacking(n_samples=60, random_state=0)
+    >>> X = ContactFrameAligner().fit_transform(data.contacts)
+    >>> clf = make_pipeline(BhattacharyyaKernel(sigma_p=0.005, sigma_n=0.05),
+    ...                     KernelLogisticRegression(C=10.0)).fit(X, data.target)
+    >>> result = build_towers(PlacementSearch(clf), [["cube", "brick"]], random_state=0)
+    >>> result.n_attempted
+    2
     """
     from ._towers import _check_blocks
     from .datasets._base import _add_noise
@@ -709,6 +737,13 @@ def plot_towers(result, *, axes=None, title=None, show_failures=True):
     -------
     matplotlib.figure.Figure
         The figure.
+
+    Examples
+    --------
+    See :func:`build_towers` for ``result``; then
+
+    >>> fig = plot_towers(result)  # doctest: +SKIP
+    >>> fig.savefig("towers.png")  # doctest: +SKIP
     """
     try:
         import matplotlib.pyplot as plt

@@ -7,6 +7,7 @@ cross-validation folds and calls (:func:`set_cache_limit`, :func:`cache_info`).
 """
 
 from ._bhattacharyya import BhattacharyyaKernel, bhattacharyya_kernel
+from ._blocks import iter_gram_blocks
 from ._bof import BagOfContacts, ExpChi2Kernel
 from ._cache import cache_info, clear_cache, set_cache_limit
 from ._gaussian import ard_grid, build_sigma0, iso_grid, set_moments
@@ -23,6 +24,7 @@ __all__ = [
     "cache_info",
     "clear_cache",
     "iso_grid",
+    "iter_gram_blocks",
     "set_cache_limit",
     "set_moments",
 ]

@@ -26,8 +26,20 @@ A kernel between contact sets is a transformer: ``fit(X)`` remembers the trainin
   guarantee this sets the class attribute ``_exact_pairs = False``; the cache is then not
   used for it.
 
+Optional:
+
+* a ``dtype`` parameter (``numpy.float64`` or ``numpy.float32``): the dtype of the returned
+  kernel matrices. Values are always computed in float64 and cast block by block, so a
+  float32 result equals the float64 result cast. Without the parameter, float64;
+* the class attribute ``_native_dtype = True`` when ``_compute_gram`` accepts a keyword
+  ``dtype`` and returns that dtype itself (bounded temporaries); otherwise the base computes
+  float32 matrices from float64 row blocks.
+
 Everything else -- input validation, fitted attributes, tags, the cache across folds and
-hyperparameter settings, pickling without the cache -- comes from the base.
+hyperparameter settings, pickling without the cache, memory-bounded row blocks -- comes from
+the base. ``transform`` works on row blocks of ``X`` whose float64 temporaries stay below
+scikit-learn's ``working_memory`` (:func:`sklearn.config_context`, 1024 MiB by default);
+because values are deterministic per pair, blocking never changes a result.
 """
 
 from __future__ import annotations
@@ -40,6 +52,7 @@ from sklearn.utils._tags import InputTags
 from sklearn.utils.validation import check_is_fitted
 
 from .._contact_sets import ContactSets, check_contact_sets
+from ._blocks import rows_per_block
 from ._cache import GRAM_CACHE
 from ._engine import take_rows_cols
 from ._gaussian import build_sigma0
@@ -50,6 +63,12 @@ __all__ = ["ContactInputTags"]
 # at most this many times the kernel values of the current request; otherwise only once the
 # values requested for the same dataset and setting add up to its size.
 _ROOT_GRAM_FACTOR = 4.0
+
+# A kernel's _compute_gram may hold a few temporaries the size of its result (the NEL kernel:
+# raw sums, normalised values, a transposed recomputation); row blocks are sized so that this
+# many float64 arrays of a block fit scikit-learn's ``working_memory``.
+_TEMPORARIES = 4
+_F64 = np.dtype(np.float64)
 
 
 @dataclasses.dataclass(slots=True)
@@ -105,6 +124,20 @@ class _SetKernelBase(TransformerMixin, BaseEstimator):
     # module docstring); the Gram cache is used only then.
     _exact_pairs = True
 
+    # Whether _compute_gram accepts ``dtype=`` and returns that dtype (see the module docstring).
+    _native_dtype = False
+
+    def _output_dtype(self):
+        """The validated ``dtype`` parameter (float64 when the kernel has none)."""
+        dtype = getattr(self, "dtype", np.float64)
+        try:
+            resolved = None if dtype is None else np.dtype(dtype)
+        except TypeError:
+            resolved = None
+        if resolved is None or resolved.name not in ("float64", "float32"):
+            raise ValueError(f"dtype must be numpy.float64 or numpy.float32, got {dtype!r}.")
+        return resolved
+
     def _cache_enabled(self):
         return self._exact_pairs and bool(getattr(self, "cache", True)) and GRAM_CACHE.max_bytes > 0
 
@@ -141,6 +174,7 @@ class _SetKernelBase(TransformerMixin, BaseEstimator):
         X = check_contact_sets(X, ensure_non_empty=True)
         d = X.n_features
         self.effective_params_ = self._effective_params(d)
+        self._output_dtype()
         self.n_contact_features_ = d
         self.X_fit_ = X
         # Statistics of the training sets are computed when first needed: folds served from
@@ -164,7 +198,7 @@ class _SetKernelBase(TransformerMixin, BaseEstimator):
         check_is_fitted(self, "X_fit_")
         X = check_contact_sets(X, n_features=self.n_contact_features_)
         if len(X) == 0:
-            return np.empty((0, len(self.X_fit_)))
+            return np.empty((0, len(self.X_fit_)), dtype=self._output_dtype())
         if X.n_features != self.n_contact_features_:
             raise ValueError(
                 f"X has contacts with {X.n_features} features, but the kernel was fitted on "
@@ -191,24 +225,77 @@ class _SetKernelBase(TransformerMixin, BaseEstimator):
         return self._kernel_matrix(self.X_fit_, symmetric=True)
 
     # ------------------------------------------------------------------ computation
-    def _direct(self, X, symmetric):
+    def _gram(self, stats_X, stats_Y, dtype):
+        """``_compute_gram`` in ``dtype`` (natively, or computed in float64 and cast)."""
         params = self.effective_params_
+        if self._native_dtype:
+            return self._compute_gram(stats_X, stats_Y, params, n_jobs=self.n_jobs, dtype=dtype)
+        K = self._compute_gram(stats_X, stats_Y, params, n_jobs=self.n_jobs)
+        return K if K.dtype == dtype else K.astype(dtype)
+
+    def _direct(self, X, symmetric, dtype=np.float64):
+        dtype = np.dtype(dtype)
         if symmetric:
-            return self._compute_gram(self.fit_statistics_, None, params, n_jobs=self.n_jobs)
-        stats = self._set_statistics(X)
-        return self._compute_gram(stats, self.fit_statistics_, params, n_jobs=self.n_jobs)
+            if dtype == np.float64 or self._native_dtype or not self._exact_pairs:
+                return self._gram(self.fit_statistics_, None, dtype)
+            return self._blocked_symmetric(self.X_fit_, dtype)
+        n_x, n_t = len(X), len(self.X_fit_)
+        block = rows_per_block(_TEMPORARIES * 8 * n_t, n_x)
+        if block >= n_x or not self._exact_pairs:
+            return self._gram(self._set_statistics(X), self.fit_statistics_, dtype)
+        # Row blocks whose float64 temporaries (up to _TEMPORARIES arrays of the block's size,
+        # e.g. raw sums and normalised values) stay below ``working_memory``. Values are
+        # deterministic per pair, so the result equals the one-block computation exactly.
+        fit_stats = self.fit_statistics_
+        out = np.empty((n_x, n_t), dtype=dtype)
+        for r0 in range(0, n_x, block):
+            r1 = min(r0 + block, n_x)
+            stats = self._set_statistics(X.take(np.arange(r0, r1)))
+            out[r0:r1] = self._gram(stats, fit_stats, dtype if self._native_dtype else _F64)
+        return out
+
+    def _blocked_symmetric(self, X, dtype):
+        """Symmetric Gram in ``dtype`` from float64 blocks ``K(X[r0:r1], X[r0:])``.
+
+        Exact-pair kernels give cross blocks of views of one dataset equal to the slices of
+        the symmetric Gram, so the blocks assemble to the float64 Gram cast to ``dtype``.
+        Blocks are narrow (at most ``n / 32`` rows or 64) so that the diagonal sub-blocks,
+        evaluated in full, add little work.
+        """
+        n = len(X)
+        block = min(rows_per_block(_TEMPORARIES * 8 * n, n), max(64, -(-n // 32)))
+        out = np.empty((n, n), dtype=dtype)
+        for r0 in range(0, n, block):
+            r1 = min(r0 + block, n)
+            rows = self._set_statistics(X.take(np.arange(r0, r1)))
+            cols = self._set_statistics(X.take(np.arange(r0, n)))
+            K = self._gram(rows, cols, _F64)
+            out[r0:r1, r0:] = K
+            out[r1:, r0:r1] = K[:, r1 - r0 :].T
+        return out
+
+    @staticmethod
+    def _slice_root(K_root, rows, cols, dtype):
+        if dtype == np.float64:
+            return take_rows_cols(K_root, rows, cols)
+        out = np.empty((rows.size, cols.size), dtype=dtype)
+        block = rows_per_block(8 * max(cols.size, 1), rows.size)
+        for r0 in range(0, rows.size, block):
+            out[r0 : r0 + block] = take_rows_cols(K_root, rows[r0 : r0 + block], cols)
+        return out
 
     def _kernel_matrix(self, X, symmetric):
+        dtype = self._output_dtype()
         train = self.X_fit_
         if not (self._cache_enabled() and X.source == train.source):
-            return self._direct(X, symmetric)
+            return self._direct(X, symmetric, dtype)
         root = X.root
         if len(root) != len(train.root) or root.n_features != train.n_features:
-            return self._direct(X, symmetric)
+            return self._direct(X, symmetric, dtype)
         n_root = len(root)
         root_bytes = 8 * n_root * n_root
         if root_bytes > GRAM_CACHE.max_bytes:
-            return self._direct(X, symmetric)
+            return self._direct(X, symmetric, dtype)
         key = (root.source, type(self).__module__, type(self).__qualname__, self.effective_params_)
         K_root = GRAM_CACHE.get(key)
         if K_root is None:
@@ -217,14 +304,14 @@ class _SetKernelBase(TransformerMixin, BaseEstimator):
             root_pairs = n_root * (n_root + 1) // 2
             demand = GRAM_CACHE.add_demand(key, requested)
             if root_pairs > _ROOT_GRAM_FACTOR * requested and demand < root_pairs:
-                return self._direct(X, symmetric)
+                return self._direct(X, symmetric, dtype)
             root_stats = self._set_statistics(root)
             K_root = self._compute_gram(
                 root_stats, None, self.effective_params_, n_jobs=self.n_jobs
             )
             K_root.setflags(write=False)
             GRAM_CACHE.put(key, K_root)
-        return take_rows_cols(K_root, X.root_rows, train.root_rows)
+        return self._slice_root(K_root, X.root_rows, train.root_rows, dtype)
 
     # ------------------------------------------------------------------ sklearn plumbing
     def __sklearn_tags__(self):

@@ -78,6 +78,10 @@ class BhattacharyyaKernel(_SetKernelBase):
     cache : bool, default=True
         Whether Gram matrices of whole datasets may be cached and sliced across folds and
         calls (see :func:`set_cache_limit`). Results are identical either way.
+    dtype : {numpy.float64, numpy.float32}, default=numpy.float64
+        Dtype of the returned kernel matrices. Values are computed in float64 and rounded
+        once per strip of rows, so ``dtype=np.float32`` equals the float64 result cast and
+        halves the memory of large Gram matrices (20,000 sets: 1.6 GB instead of 3.2 GB).
 
     Attributes
     ----------
@@ -98,6 +102,14 @@ class BhattacharyyaKernel(_SetKernelBase):
 
     Notes
     -----
+    **Scale.** Large matrices are computed in row blocks dispatched with joblib: threads by
+    default (``n_jobs``), or the backend of an enclosing :func:`joblib.parallel_config`, e.g.
+    ``with joblib.parallel_config(backend="dask"):`` on a ``dask.distributed`` cluster, with
+    identical results. ``transform`` keeps its temporaries below scikit-learn's
+    ``working_memory``; :func:`~skcontact.kernels.iter_gram_blocks` streams matrices larger
+    than memory, and :class:`~skcontact.kernel_approximation.ContactNystroem` gives
+    low-rank features for linear models on 10^5-10^6 sets.
+
     The per-set moments are computed once per call; per pair the engine factorises one
     ``d x d`` matrix in a space whitened by ``(Sigma0 + reg_covar I)^(-1/2)`` (the kernel is
     invariant under a common linear map), vectorised across pairs, upper triangle only,
@@ -138,6 +150,7 @@ class BhattacharyyaKernel(_SetKernelBase):
         reg_covar=1e-6,
         n_jobs=None,
         cache=True,
+        dtype=np.float64,
     ):
         self.sigma_p = sigma_p
         self.sigma_n = sigma_n
@@ -146,6 +159,9 @@ class BhattacharyyaKernel(_SetKernelBase):
         self.reg_covar = reg_covar
         self.n_jobs = n_jobs
         self.cache = cache
+        self.dtype = dtype
+
+    _native_dtype = True
 
     def _set_statistics(self, X):
         return set_moments(X)
@@ -154,11 +170,11 @@ class BhattacharyyaKernel(_SetKernelBase):
         diag = self._sigma0_diag(d) + _check_reg_covar(self.reg_covar)
         return ("bhattacharyya", int(d), tuple(float(v) for v in diag))
 
-    def _compute_gram(self, stats_X, stats_Y, params, *, n_jobs):
+    def _compute_gram(self, stats_X, stats_Y, params, *, n_jobs, dtype=np.float64):
         diag_add = np.array(params[2], dtype=np.float64)
         sx = prepare_stats(*stats_X, diag_add, name="X")
         sy = None if stats_Y is None else prepare_stats(*stats_Y, diag_add, name="X_fit")
-        return gram(sx, sy, n_jobs=n_jobs)
+        return gram(sx, sy, n_jobs=n_jobs, dtype=dtype)
 
 
 def bhattacharyya_kernel(
@@ -171,6 +187,7 @@ def bhattacharyya_kernel(
     n_position_dims=3,
     reg_covar=1e-6,
     n_jobs=None,
+    dtype=np.float64,
 ):
     """Bhattacharyya kernel matrix between two collections of contact sets.
 
@@ -194,7 +211,10 @@ def bhattacharyya_kernel(
     reg_covar : float, default=1e-6
         Variance added to every dimension of every set's covariance.
     n_jobs : int, default=None
-        Number of threads for large matrices.
+        Number of threads for large matrices (or workers of the joblib backend in a
+        :func:`joblib.parallel_config` context, e.g. dask).
+    dtype : {numpy.float64, numpy.float32}, default=numpy.float64
+        Output dtype (values computed in float64 and cast).
 
     Returns
     -------
@@ -220,11 +240,13 @@ def bhattacharyya_kernel(
         reg_covar=reg_covar,
         n_jobs=n_jobs,
         cache=False,
+        dtype=dtype,
     )
     params = est._effective_params(X.n_features)
+    dtype = est._output_dtype()
     stats_X = est._set_statistics(X)
     if Y is None:
-        return est._compute_gram(stats_X, None, params, n_jobs=n_jobs)
+        return est._compute_gram(stats_X, None, params, n_jobs=n_jobs, dtype=dtype)
     Y = check_contact_sets(Y, n_features=X.n_features, name="Y")
     if len(Y) and len(X) and Y.n_features != X.n_features:
         raise ValueError(
@@ -233,4 +255,4 @@ def bhattacharyya_kernel(
     diag_add = np.array(params[2], dtype=np.float64)
     sx = prepare_stats(*stats_X, diag_add, name="X")
     sy = prepare_stats(*est._set_statistics(Y), diag_add, name="Y")
-    return gram(sx, sy, n_jobs=n_jobs)
+    return gram(sx, sy, n_jobs=n_jobs, dtype=dtype)

@@ -373,45 +373,148 @@ def gram_block(sx, sy, r0, r1):
     return out
 
 
-def gram(sx, sy=None, *, n_jobs=None):
+@numba.njit(**_NJIT)
+def store_strip(out, strip, c0, c1):
+    """Write the upper-triangle strip ``strip`` (rows ``c0:c1``) and its mirror into ``out``.
+
+    ``strip[a - c0, j]`` holds ``k(a, j)`` for ``j >= a``; ``out`` may be float32 (values are
+    rounded once, from float64).
+    """
+    n = out.shape[1]
+    for a in range(c0, c1):
+        src = strip[a - c0]
+        dst = out[a]
+        for j in range(a, n):
+            dst[j] = src[j]
+    for a in range(c0, c1):
+        for b in range(a + 1, c1):
+            out[b, a] = out[a, b]
+    for j in range(c1, n):
+        dst = out[j]
+        for a in range(c0, c1):
+            dst[a] = out[a, j]
+
+
+@numba.njit(**_NJIT)
+def place_upper_block(out, block, r0):
+    """Place a returned symmetric row block (rows ``r0:``, columns ``r0:``) and its mirror."""
+    nr = block.shape[0]
+    n = out.shape[1]
+    for t in range(nr):
+        a = r0 + t
+        src = block[t]
+        dst = out[a]
+        for j in range(a, n):
+            dst[j] = src[j - r0]
+    r1 = r0 + nr
+    for a in range(r0, r1):
+        for b in range(a + 1, r1):
+            out[b, a] = out[a, b]
+    for j in range(r1, n):
+        dst = out[j]
+        for a in range(r0, r1):
+            dst[a] = out[a, j]
+
+
+def _sym_task(out, sx, r0, r1):
+    """Rows ``r0:r1`` of the symmetric Gram of ``sx`` (upper triangle, mirrored).
+
+    With ``out`` (same process) the rows are written in place in strips of ``MIRROR_ROWS``
+    rows, each mirrored while still in cache (a strip's mirror writes only the columns of
+    its own rows: tasks never overlap). Without, the block ``K[r0:r1, r0:]`` is returned
+    (upper triangle valid) for :func:`place_upper_block`.
+    """
+    rows = _functions(sx.d)[0]
+    ax = sx.arrays()
+    n = sx.n
+    direct = out is not None and out.dtype == np.float64
+    if out is None:
+        block = np.empty((r1 - r0, n - r0))
+    strip = None if direct else np.empty((min(MIRROR_ROWS, r1 - r0), n))
+    for c0 in range(r0, r1, MIRROR_ROWS):
+        c1 = min(c0 + MIRROR_ROWS, r1)
+        if direct:
+            rows(*ax, *ax, n, c0, c1, True, out, 0, sx.floor)
+            mirror_strip(out, c0, c1)
+            continue
+        rows(*ax, *ax, n, c0, c1, True, strip, c0, sx.floor)
+        if out is not None:
+            store_strip(out, strip, c0, c1)
+        else:
+            block[c0 - r0 : c1 - r0, c0 - r0 :] = strip[: c1 - c0, c0:]
+    return None if out is not None else (r0, block)
+
+
+def _cross_task(out, sx, sy, r0, r1):
+    """Rows ``r0:r1`` of ``K(X, Y)``: in place into ``out`` or returned as ``(r0, block)``."""
+    rows = _functions(sx.d)[0]
+    ax, ay = sx.arrays(), sy.arrays()
+    m = sy.n
+    if out is not None and out.dtype == np.float64:
+        rows(*ax, *ay, m, r0, r1, False, out, 0, sx.floor)
+        return None
+    if out is None:
+        block = np.empty((r1 - r0, m))
+        rows(*ax, *ay, m, r0, r1, False, block, r0, sx.floor)
+        return (r0, block)
+    # Narrower output: float64 strips, cast once.
+    strip = np.empty((min(MIRROR_ROWS, r1 - r0), m))
+    for c0 in range(r0, r1, MIRROR_ROWS):
+        c1 = min(c0 + MIRROR_ROWS, r1)
+        rows(*ax, *ay, m, c0, c1, False, strip, c0, sx.floor)
+        out[c0:c1] = strip[: c1 - c0]
+    return None
+
+
+def _place_sym(out, result):
+    r0, block = result
+    place_upper_block(out, block, r0)
+
+
+def _place_cross(out, result):
+    r0, block = result
+    out[r0 : r0 + block.shape[0]] = block
+
+
+def gram(sx, sy=None, *, n_jobs=None, dtype=np.float64):
     """Kernel matrix between prepared statistics (symmetric Gram when ``sy`` is None).
 
     The symmetric case computes the upper triangle only and mirrors it. Large problems are
-    split into row blocks of equal work run on joblib threads (the compiled loops release
-    the GIL); the output is the only large allocation.
+    split into row blocks of equal work dispatched with joblib (:func:`._blocks.dispatch`):
+    threads over the compiled loops (which release the GIL) by default, or the backend of
+    an enclosing :func:`joblib.parallel_config` (e.g. ``"dask"``), whose tasks return their
+    blocks to be assembled here. Values are computed in float64; a float32 ``dtype`` rounds
+    them once per strip of rows, so temporary memory stays at a few strips per task.
     """
-    from joblib import Parallel, delayed, effective_n_jobs
+    from joblib import effective_n_jobs
 
+    from ._blocks import TASK_BYTES, dispatch
+
+    dtype = np.dtype(dtype)
     symmetric = sy is None
     sy = sx if symmetric else sy
     if sx.d != sy.d or sx.floor != sy.floor:
         raise ValueError("Statistics prepared for different dimensions or hyperparameters.")
     n, m = sx.n, sy.n
-    out = np.empty((n, m))
+    out = np.empty((n, m), dtype=dtype)
     if n == 0 or m == 0:
         return out
-    rows = _functions(sx.d)[0]
     pairs = n * (n + 1) // 2 if symmetric else n * m
-    n_threads = effective_n_jobs(n_jobs) if pairs >= PARALLEL_MIN_PAIRS else 1
-    n_threads = max(1, min(n_threads, n))
-    ax, ay = sx.arrays(), sy.arrays()
-
-    def task(a, b):
-        if not symmetric:
-            rows(*ax, *ay, m, a, b, False, out, 0, sx.floor)
-            return
-        # Upper triangle in strips of MIRROR_ROWS rows, each mirrored while still in cache.
-        # A strip's mirror writes only columns of its own rows: tasks never overlap.
-        for c0 in range(a, b, MIRROR_ROWS):
-            c1 = min(c0 + MIRROR_ROWS, b)
-            rows(*ax, *ay, m, c0, c1, True, out, 0, sx.floor)
-            mirror_strip(out, c0, c1)
-
-    if n_threads == 1:
-        task(0, n)
+    n_workers = effective_n_jobs(n_jobs) if pairs >= PARALLEL_MIN_PAIRS else 1
+    n_workers = max(1, min(n_workers, n))
+    if n_workers == 1:
+        if symmetric:
+            _sym_task(out, sx, 0, n)
+        else:
+            _cross_task(out, sx, sy, 0, n)
         return out
-    n_tasks = 4 * n_threads
-    splits = _symmetric_row_splits(n, n_tasks) if symmetric else _even_splits(n, n_tasks)
-    with Parallel(n_jobs=n_threads, backend="threading") as parallel:
-        parallel(delayed(task)(a, b) for a, b in splits)
-    return out
+    # Enough tasks to balance the load, and blocks small enough to travel between processes.
+    n_tasks = max(4 * n_workers, -(-8 * pairs // TASK_BYTES))
+    n_tasks = min(n_tasks, n)
+    if symmetric:
+        splits = _symmetric_row_splits(n, n_tasks)
+        args = [(sx, a, b) for a, b in splits]
+        return dispatch(_sym_task, args, out, _place_sym, n_workers)
+    splits = _even_splits(n, n_tasks)
+    args = [(sx, sy, a, b) for a, b in splits]
+    return dispatch(_cross_task, args, out, _place_cross, n_workers)

@@ -132,6 +132,9 @@ class NormalizedExpectedLikelihoodKernel(_SetKernelBase):
         Whether Gram matrices of whole datasets may be cached and sliced across folds and
         calls (see :func:`~skcontact.kernels.set_cache_limit`). Results are identical either
         way.
+    dtype : {numpy.float64, numpy.float32}, default=numpy.float64
+        Dtype of the returned kernel matrices; values are computed in float64 row blocks and
+        cast, so ``dtype=np.float32`` equals the float64 result cast.
 
     Attributes
     ----------
@@ -190,6 +193,7 @@ class NormalizedExpectedLikelihoodKernel(_SetKernelBase):
         reg_covar=0.0,
         n_jobs=None,
         cache=True,
+        dtype=np.float64,
     ):
         self.sigma_p = sigma_p
         self.sigma_n = sigma_n
@@ -198,6 +202,7 @@ class NormalizedExpectedLikelihoodKernel(_SetKernelBase):
         self.reg_covar = reg_covar
         self.n_jobs = n_jobs
         self.cache = cache
+        self.dtype = dtype
 
     # ------------------------------------------------------------------ base-class hooks
     def _set_statistics(self, X):

@@ -17,7 +17,8 @@ then exponentiated with a branch-free, vectorisable ``exp`` (Cody-Waite range re
 degree-13 polynomial, relative error below 1e-15) and added to a per-point accumulator; the
 accumulator is finally summed per column set. Work is split into column blocks of about
 ``block_points`` points that write disjoint columns of the result, so blocks run in parallel
-threads (joblib, the compiled functions release the GIL).
+threads (joblib, the compiled functions release the GIL), or as tasks of another joblib
+backend (e.g. dask) that return their columns.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import itertools
 import math
 
 import numpy as np
-from joblib import Parallel, delayed, effective_n_jobs
+from joblib import effective_n_jobs
 from numba import njit, types
 from numba.extending import intrinsic
 
@@ -147,8 +148,8 @@ def _accumulate_exp(buf, acc):
 
 
 @njit(fastmath=_FASTMATH, nogil=True, cache=True)
-def _sym_block(Zt, Et, off, s0, s1, out):
-    # Raw sums out[i, j] for all i <= j with column sets j in [s0, s1).
+def _sym_block(Zt, Et, off, s0, s1, out, col0):
+    # Raw sums out[i, j - col0] for all i <= j with column sets j in [s0, s1).
     p0 = off[s0]
     p1 = off[s1]
     width = p1 - p0
@@ -170,12 +171,12 @@ def _sym_block(Zt, Et, off, s0, s1, out):
             s = 0.0
             for l in range(seg.size):
                 s += seg[l]
-            out[i, j] = s
+            out[i, j - col0] = s
 
 
 @njit(fastmath=_FASTMATH, nogil=True, cache=True)
-def _cross_block(ZAt, EAt, offA, ZBt, EBt, offB, s0, s1, out):
-    # Raw sums out[i, j] for all row sets i and column sets j in [s0, s1).
+def _cross_block(ZAt, EAt, offA, ZBt, EBt, offB, s0, s1, out, col0):
+    # Raw sums out[i, j - col0] for all row sets i and column sets j in [s0, s1).
     p0 = offB[s0]
     p1 = offB[s1]
     width = p1 - p0
@@ -193,7 +194,7 @@ def _cross_block(ZAt, EAt, offA, ZBt, EBt, offB, s0, s1, out):
             s = 0.0
             for l in range(seg.size):
                 s += seg[l]
-            out[i, j] = s
+            out[i, j - col0] = s
 
 
 @njit(fastmath=_FASTMATH, nogil=True, cache=True)
@@ -229,15 +230,47 @@ def _column_blocks(off, block_points):
     return bounds
 
 
-def _run_blocks(func, bounds, n_pairs, n_jobs):
+def _sym_task(out, Zt, Et, off, s0, s1):
+    # Column sets [s0, s1) of the upper triangle: in place, or returned (rows < s1 only).
+    if out is not None:
+        _sym_block(Zt, Et, off, s0, s1, out, 0)
+        return None
+    block = np.zeros((s1, s1 - s0))
+    _sym_block(Zt, Et, off, s0, s1, block, s0)
+    return s0, block
+
+
+def _cross_task(out, ZAt, EAt, offA, ZBt, EBt, offB, s0, s1):
+    if out is not None:
+        _cross_block(ZAt, EAt, offA, ZBt, EBt, offB, s0, s1, out, 0)
+        return None
+    block = np.zeros((offA.size - 1, s1 - s0))
+    _cross_block(ZAt, EAt, offA, ZBt, EBt, offB, s0, s1, block, s0)
+    return s0, block
+
+
+def _place_columns(out, result):
+    s0, block = result
+    out[: block.shape[0], s0 : s0 + block.shape[1]] = block
+
+
+def _run_blocks(task, args, bounds, out, n_pairs, n_jobs):
+    """Run ``task(out, *args, s0, s1)`` over the column blocks, serially or with joblib.
+
+    Column blocks write disjoint columns of ``out``; with a process-based joblib backend
+    (e.g. ``parallel_config(backend="dask")``) they return their columns instead (see
+    :func:`skcontact.kernels._blocks.dispatch`).
+    """
+    from ._blocks import dispatch
+
     tasks = list(itertools.pairwise(bounds))
     n_workers = 1 if n_pairs < _SERIAL_PAIRS else min(effective_n_jobs(n_jobs), len(tasks))
     if n_workers <= 1:
         for s0, s1 in tasks:
-            func(s0, s1)
+            task(out, *args, s0, s1)
         return
     # Largest blocks first (dynamic dispatch keeps the threads busy).
-    Parallel(n_jobs=n_workers, prefer="threads")(delayed(func)(s0, s1) for s0, s1 in tasks[::-1])
+    dispatch(task, [(*args, s0, s1) for s0, s1 in tasks[::-1]], out, _place_columns, n_workers)
 
 
 def _check_engine_inputs(Zt, Et, off):
@@ -278,10 +311,7 @@ def nel_sym_sums(Zt, Et, off, *, n_jobs=None, block_points=_BLOCK_POINTS):
     bounds = _column_blocks(off, block_points)
     n_pairs = int(off[-1]) ** 2 // 2
 
-    def run(s0, s1):
-        _sym_block(Zt, Et, off, s0, s1, out)
-
-    _run_blocks(run, bounds, n_pairs, n_jobs)
+    _run_blocks(_sym_task, (Zt, Et, off), bounds, out, n_pairs, n_jobs)
     upper = np.triu_indices(n, 1)
     out[upper[1], upper[0]] = out[upper]
     return out
@@ -321,10 +351,7 @@ def nel_cross_sums(ZAt, EAt, offA, ZBt, EBt, offB, *, n_jobs=None, block_points=
     bounds = _column_blocks(offB, block_points)
     n_pairs = int(offA[-1]) * int(offB[-1])
 
-    def run(s0, s1):
-        _cross_block(ZAt, EAt, offA, ZBt, EBt, offB, s0, s1, out)
-
-    _run_blocks(run, bounds, n_pairs, n_jobs)
+    _run_blocks(_cross_task, (ZAt, EAt, offA, ZBt, EBt, offB), bounds, out, n_pairs, n_jobs)
     return out
 
 
