@@ -10,6 +10,7 @@ with :math:`\\sigma(a) = 1 / (1 + e^{-a})`, and fits the weights by Newton's met
 reweighted least squares) in the dual, i.e. directly on the Gram matrix of the training samples.
 """
 
+import contextlib
 import dataclasses
 import numbers
 import warnings
@@ -213,6 +214,25 @@ def _chord_direction(K, factor, f, y, s, C, theta):
         d_b = 0.0
     d_theta = S * u - r
     return d_theta, K @ d_theta, d_b
+
+
+# Below this many training samples the Newton systems are too small for a multithreaded BLAS
+# to help, and on a busy machine its threads slow each factorisation down by up to 10x (the
+# paper's protocol fits ~10^5 such models); they are solved on one BLAS thread.
+_SINGLE_THREAD_BLAS_BELOW = 512
+_BLAS_CONTROLLER = None
+
+
+def _small_problem_blas_limit(n):
+    """Context limiting BLAS to one thread for small Newton systems (no-op otherwise)."""
+    global _BLAS_CONTROLLER
+    if n >= _SINGLE_THREAD_BLAS_BELOW:
+        return contextlib.nullcontext()
+    if _BLAS_CONTROLLER is None:
+        from threadpoolctl import ThreadpoolController
+
+        _BLAS_CONTROLLER = ThreadpoolController()
+    return _BLAS_CONTROLLER.limit(limits=1, user_api="blas")
 
 
 def _newton_binary(K, y, s, C, fit_intercept, tol, max_iter, work):
@@ -747,9 +767,10 @@ class KernelLogisticRegression(ClassifierMixin, BaseEstimator):
         while k < n_problems:
             pos = 1 if n_problems == 1 else k
             y_pm = np.where(y_idx == pos, 1.0, -1.0)
-            theta, b, it, status = _newton_binary(
-                K_fit, y_pm, s, C, fit_intercept, tol, max_iter, work
-            )
+            with _small_problem_blas_limit(n):
+                theta, b, it, status = _newton_binary(
+                    K_fit, y_pm, s, C, fit_intercept, tol, max_iter, work
+                )
             if status == "not_pd":
                 if shifted:
                     raise np.linalg.LinAlgError(

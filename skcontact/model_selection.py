@@ -12,10 +12,13 @@ import numbers
 import warnings
 from dataclasses import dataclass, field
 
+import joblib
 import numpy as np
 from joblib import Parallel, delayed
 from sklearn.base import clone
+from sklearn.exceptions import FitFailedWarning
 from sklearn.model_selection import GridSearchCV, ParameterGrid, StratifiedKFold, check_cv
+from sklearn.pipeline import Pipeline
 from sklearn.utils import _safe_indexing, check_random_state
 from sklearn.utils.validation import _num_samples, check_consistent_length, column_or_1d
 
@@ -268,6 +271,103 @@ def _consumes_groups(splitter):
         return True
 
 
+# ------------------------------------------------------------------ fast inner grid search
+#: Use the shortcut of :func:`_shared_first_step_search` when it applies (tests switch it off
+#: to check that both paths select the same hyperparameters with the same scores).
+_FAST_SEARCH = True
+
+
+def _first_step_kind(step):
+    """``"pairwise"``, ``"rowwise"`` or ``None``: how a pipeline's first step can be shared.
+
+    ``"pairwise"``: a skcontact set kernel whose values are bitwise deterministic per pair, so
+    ``fit(X[a]).transform(X[b])`` equals the slice ``[b][:, a]`` of its Gram matrix on ``X``.
+    ``"rowwise"``: a transformer whose output rows do not depend on the rows it was fitted on
+    (it says so through ``_skcontact_rowwise()``, e.g. a bag of contacts with a given
+    dictionary).
+    """
+    from .kernels._base import _SetKernelBase
+
+    if isinstance(step, _SetKernelBase):
+        return "pairwise" if getattr(step, "_exact_pairs", True) else None
+    rowwise = getattr(step, "_skcontact_rowwise", None)
+    if callable(rowwise) and rowwise():
+        return "rowwise"
+    return None
+
+
+def _shared_first_step_search(estimator, X, y, candidates, inner, groups):
+    """GridSearchCV's selection for a pipeline whose first step can be computed once.
+
+    For every setting of the first step, its output on the whole drawn training set is
+    computed once (a Gram matrix, sliced per inner fold, or feature rows); the rest of the
+    pipeline is fitted and scored per inner fold exactly as ``GridSearchCV`` does. The inputs
+    the later steps see are bitwise the ones ``GridSearchCV`` would give them, so the scores,
+    the selected candidate (first best in ``ParameterGrid`` order) and the best score are the
+    same; only the repeated first-step work and the search overhead are saved.
+
+    Returns ``(best_index, best_params, best_score)``, or ``None`` when the shortcut does not
+    apply (then the caller runs ``GridSearchCV``).
+    """
+    if not (isinstance(estimator, Pipeline) and len(estimator.steps) >= 2):
+        return None
+    if estimator.memory is not None:
+        return None
+    name, first = estimator.steps[0]
+    prefix = name + "__"
+    rest_names = {n for n, _ in estimator.steps[1:]}
+    for cand in candidates:
+        for key in cand:
+            owner = key.split("__", 1)[0] if "__" in key else None
+            if owner != name and owner not in rest_names:
+                return None
+    steps = {}
+    for cand in candidates:
+        fparams = {k[len(prefix) :]: v for k, v in cand.items() if k.startswith(prefix)}
+        key = joblib.hash(sorted(fparams.items()))
+        if key not in steps:
+            step = clone(first).set_params(**fparams)
+            kind = _first_step_kind(step)
+            if kind is None:
+                return None
+            steps[key] = (step, kind)
+    folds = list(inner.split(np.zeros((len(y), 1)), y, groups))
+    rest = Pipeline(estimator.steps[1:])
+    outputs = {}
+    scores = np.empty((len(candidates), len(folds)))
+    for c, cand in enumerate(candidates):
+        fparams = {k[len(prefix) :]: v for k, v in cand.items() if k.startswith(prefix)}
+        rparams = {k: v for k, v in cand.items() if not k.startswith(prefix)}
+        key = joblib.hash(sorted(fparams.items()))
+        step, kind = steps[key]
+        if key not in outputs:
+            outputs[key] = step.fit_transform(X) if kind == "pairwise" else step.fit(X).transform(X)
+        Z = outputs[key]
+        for f, (tr, te) in enumerate(folds):
+            model = clone(rest).set_params(**rparams)
+            if kind == "pairwise":
+                Z_tr, Z_te = Z[np.ix_(tr, tr)], Z[np.ix_(te, tr)]
+            else:
+                Z_tr, Z_te = _safe_indexing(Z, tr), _safe_indexing(Z, te)
+            try:
+                model.fit(Z_tr, y[tr])
+                scores[c, f] = model.score(Z_te, y[te])
+            except Exception as exc:  # GridSearchCV's error_score=np.nan behaviour
+                warnings.warn(
+                    f"Fitting candidate {cand} failed on an inner fold ({exc!r}); its score "
+                    "is set to NaN.",
+                    FitFailedWarning,
+                    stacklevel=2,
+                )
+                scores[c, f] = np.nan
+    means = np.average(scores, axis=1)
+    if np.all(np.isnan(means)):
+        best = 0
+    else:
+        best = int(np.argmax(np.where(np.isnan(means), -np.inf, means)))
+    return best, candidates[best], float(means[best])
+
+
 def _fit_one(estimator, X, y, train_idx, test_idx, search, param_grid, params, inner_cv, scoring):
     """Fit one classifier on ``X[train_idx]`` and score it on ``X[test_idx]``."""
     X_train = _safe_indexing(X, train_idx)
@@ -284,12 +384,22 @@ def _fit_one(estimator, X, y, train_idx, test_idx, search, param_grid, params, i
             # (e.g. StratifiedGroupKFold) keeps duplicates of one sample in the same fold.
             inner = inner_cv
             fit_groups = train_idx if _consumes_groups(inner_cv) else None
-        gs = GridSearchCV(clone(estimator), param_grid, cv=inner, scoring=scoring, refit=True)
-        gs.fit(X_train, y_train, groups=fit_groups)
-        model = gs.best_estimator_
-        best_index = int(gs.best_index_)
-        params = gs.best_params_
-        inner_score = float(gs.best_score_)
+        shortcut = None
+        if _FAST_SEARCH and scoring is None:
+            shortcut = _shared_first_step_search(
+                estimator, X_train, y_train, list(ParameterGrid(param_grid)), inner, fit_groups
+            )
+        if shortcut is not None:
+            best_index, params, inner_score = shortcut
+            model = clone(estimator).set_params(**clone(params, safe=False))
+            model.fit(X_train, y_train)
+        else:
+            gs = GridSearchCV(clone(estimator), param_grid, cv=inner, scoring=scoring, refit=True)
+            gs.fit(X_train, y_train, groups=fit_groups)
+            model = gs.best_estimator_
+            best_index = int(gs.best_index_)
+            params = gs.best_params_
+            inner_score = float(gs.best_score_)
     else:
         model = clone(estimator)
         if params:

@@ -9,10 +9,16 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from sklearn.base import BaseEstimator, ClassifierMixin, TransformerMixin
+from sklearn.base import BaseEstimator, ClassifierMixin, TransformerMixin, clone
 from sklearn.dummy import DummyClassifier
 from sklearn.linear_model import LogisticRegression
-from sklearn.model_selection import GroupKFold, ParameterGrid, StratifiedGroupKFold, StratifiedKFold
+from sklearn.model_selection import (
+    GridSearchCV,
+    GroupKFold,
+    ParameterGrid,
+    StratifiedGroupKFold,
+    StratifiedKFold,
+)
 from sklearn.pipeline import make_pipeline
 
 import skcontact.model_selection as ms
@@ -541,3 +547,112 @@ def test_groups_reach_the_outer_splitter():
         contact_learning_curve(
             LogisticRegression(), X, y, train_sizes=[6], n_resamples=1, cv=GroupKFold(3)
         )
+
+
+# ------------------------------------------------------- shared first step in the inner search
+def _contact_problem(n=48, seed=0):
+    from skcontact import ContactSets
+
+    rng = np.random.default_rng(seed)
+    y = np.arange(n) % 2
+    sets = []
+    for label in y:
+        k = int(rng.integers(2, 6))
+        centre = np.r_[0.02 * label, 0.0, 0.0]
+        pos = centre + 0.01 * rng.normal(size=(k, 3))
+        nrm = rng.normal(size=(k, 3))
+        nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+        sets.append(np.hstack([pos, nrm]))
+    return ContactSets.from_list(sets), y
+
+
+def _shared_step_estimators():
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+
+    from skcontact import (
+        BagOfContacts,
+        BhattacharyyaKernel,
+        ExpChi2Kernel,
+        KernelLogisticRegression,
+        NormalizedExpectedLikelihoodKernel,
+    )
+
+    words = np.random.default_rng(5).normal(scale=[0.02] * 3 + [0.6] * 3, size=(8, 6))
+    sig = {"sigma_p": [0.005, 0.02], "sigma_n": [0.1, 0.5]}
+    return {
+        "bhattacharyya": (
+            make_pipeline(BhattacharyyaKernel(), KernelLogisticRegression()),
+            {
+                **{f"bhattacharyyakernel__{k}": v for k, v in sig.items()},
+                "kernellogisticregression__C": [1.0, 10.0],
+            },
+        ),
+        "nel": (
+            make_pipeline(NormalizedExpectedLikelihoodKernel(), KernelLogisticRegression()),
+            {f"normalizedexpectedlikelihoodkernel__{k}": v for k, v in sig.items()},
+        ),
+        "expchi2": (
+            make_pipeline(
+                BagOfContacts(dictionary=words),
+                ExpChi2Kernel(gamma=2.0),
+                KernelLogisticRegression(),
+            ),
+            {f"bagofcontacts__{k}": v for k, v in sig.items()},
+        ),
+        "bof": (
+            make_pipeline(
+                BagOfContacts(dictionary=words, bias=True),
+                StandardScaler(),
+                LogisticRegression(max_iter=500),
+            ),
+            {f"bagofcontacts__{k}": v for k, v in sig.items()},
+        ),
+    }
+
+
+@pytest.mark.parametrize("name", ["bhattacharyya", "nel", "expchi2", "bof"])
+def test_shared_first_step_search_equals_gridsearchcv(name, monkeypatch):
+    from skcontact import model_selection as ms
+
+    X, y = _contact_problem()
+    estimator, grid = _shared_step_estimators()[name]
+    kwargs = dict(
+        train_sizes=[12, 30], n_resamples=3, cv=3, param_grid=grid, inner_cv=3, random_state=4
+    )
+    candidates = list(ParameterGrid(grid))
+    # The shortcut applies to these pipelines ...
+    shortcut = ms._shared_first_step_search(
+        estimator, X[:30], y[:30], candidates, StratifiedKFold(3), None
+    )
+    assert shortcut is not None
+    gs = GridSearchCV(clone(estimator), grid, cv=StratifiedKFold(3)).fit(X[:30], y[:30])
+    assert shortcut[0] == gs.best_index_
+    assert shortcut[2] == gs.best_score_
+    # ... and the protocol gives identical curves and selections with and without it.
+    fast = ms.contact_learning_curve(estimator, X, y, **kwargs)
+    monkeypatch.setattr(ms, "_FAST_SEARCH", False)
+    slow = ms.contact_learning_curve(estimator, X, y, **kwargs)
+    np.testing.assert_array_equal(fast.per_sample_accuracy, slow.per_sample_accuracy)
+    assert [r["params"] for r in fast.selected_params] == [
+        r["params"] for r in slow.selected_params
+    ]
+    assert [r["inner_score"] for r in fast.selected_params] == [
+        r["inner_score"] for r in slow.selected_params
+    ]
+
+
+def test_shared_first_step_search_declines_other_estimators():
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.pipeline import make_pipeline
+
+    from skcontact import BagOfContacts
+    from skcontact import model_selection as ms
+
+    X, y = _contact_problem()
+    learned = make_pipeline(BagOfContacts(n_words=4, random_state=0), LogisticRegression())
+    grid = list(ParameterGrid({"bagofcontacts__sigma_p": [0.01, 0.02]}))
+    assert ms._shared_first_step_search(learned, X, y, grid, StratifiedKFold(3), None) is None
+    plain = LogisticRegression()
+    assert ms._shared_first_step_search(plain, X, y, [{"C": 1.0}], StratifiedKFold(3), None) is None

@@ -320,6 +320,11 @@ class BagOfContacts(TransformerMixin, BaseEstimator):
             out[:, -1] = 1.0
         return out
 
+    def _skcontact_rowwise(self):
+        # With a given dictionary, a set's features do not depend on the rows seen in fit,
+        # so a grid search may compute them once for all folds (skcontact.model_selection).
+        return self.dictionary is not None
+
     def get_feature_names_out(self, input_features=None):
         """Names of the output features.
 
