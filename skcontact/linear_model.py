@@ -363,6 +363,17 @@ def _newton_binary(K, y, s, C, fit_intercept, tol, max_iter, work):
     return theta, b, n_iter, status
 
 
+def _is_plain_finite_matrix(X):
+    """Whether ``X`` is a 2-D, non-empty, finite float64 ndarray (no validation needed)."""
+    return (
+        type(X) is np.ndarray
+        and X.dtype == np.float64
+        and X.ndim == 2
+        and X.size > 0
+        and bool(np.isfinite(X).all())
+    )
+
+
 def _ovr_log_proba(scores):
     """Log of the one-vs-rest probabilities sigmoid(scores) normalised over the classes."""
     log_p = log_expit(scores)
@@ -660,7 +671,15 @@ class KernelLogisticRegression(ClassifierMixin, BaseEstimator):
                 )
             return K, y
         if mode == "precomputed":
-            X, y = validate_data(self, X, y, dtype=np.float64)
+            y_arr = np.asarray(y)
+            if _is_plain_finite_matrix(X) and y_arr.ndim == 1 and y_arr.shape[0] == X.shape[0]:
+                # Trusted fast path (the protocol fits ~10^5 small models): exactly what
+                # validate_data would return for such input, without its per-call overhead.
+                self.n_features_in_ = X.shape[1]
+                if hasattr(self, "feature_names_in_"):
+                    del self.feature_names_in_
+            else:
+                X, y = validate_data(self, X, y, dtype=np.float64)
             if X.shape[0] != X.shape[1]:
                 raise ValueError(
                     "With kernel='precomputed', fit expects the square training Gram matrix "
@@ -683,6 +702,9 @@ class KernelLogisticRegression(ClassifierMixin, BaseEstimator):
                 )
             return K
         if mode == "precomputed":
+            if _is_plain_finite_matrix(X) and X.shape[1] == getattr(self, "n_features_in_", -1):
+                if not hasattr(self, "feature_names_in_"):
+                    return X
             X = validate_data(self, X, dtype=np.float64, reset=False)
             return X
         X = validate_data(self, X, accept_sparse=("csr", "csc"), dtype=np.float64, reset=False)

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import joblib
 import numpy as np
 from joblib import Parallel, delayed
-from sklearn.base import clone
+from sklearn.base import ClassifierMixin, clone
 from sklearn.exceptions import FitFailedWarning
 from sklearn.model_selection import GridSearchCV, ParameterGrid, StratifiedKFold, check_cv
 from sklearn.pipeline import Pipeline
@@ -296,6 +296,18 @@ def _first_step_kind(step):
     return None
 
 
+def _scores_by_accuracy(model):
+    """Whether ``model.score`` is scikit-learn's plain classifier accuracy."""
+    final = model.steps[-1][1] if isinstance(model, Pipeline) else model
+    return isinstance(final, ClassifierMixin) and type(final).score is ClassifierMixin.score
+
+
+def _has_warm_start(model):
+    """Whether refitting one instance could differ from fitting a fresh clone."""
+    parts = [s for _, s in model.steps] if isinstance(model, Pipeline) else [model]
+    return any(getattr(p, "warm_start", False) for p in parts)
+
+
 def _shared_first_step_search(estimator, X, y, candidates, inner, groups):
     """GridSearchCV's selection for a pipeline whose first step can be computed once.
 
@@ -332,26 +344,57 @@ def _shared_first_step_search(estimator, X, y, candidates, inner, groups):
                 return None
             steps[key] = (step, kind)
     folds = list(inner.split(np.zeros((len(y), 1)), y, groups))
-    rest = Pipeline(estimator.steps[1:])
+    # A kernel on the features of a row-wise first step (e.g. exp-chi2 on bag-of-contacts
+    # features) whose values are deterministic per pair is shared too, as a Gram matrix.
+    feature_kernel = None
+    if len(estimator.steps) >= 3 and all(kind == "rowwise" for _, kind in steps.values()):
+        second_name, second = estimator.steps[1]
+        marked = getattr(second, "_skcontact_feature_kernel", None)
+        untouched = not any(k.startswith(second_name + "__") for c in candidates for k in c)
+        if callable(marked) and marked() and untouched:
+            feature_kernel = second
+            estimator = Pipeline([estimator.steps[0], *estimator.steps[2:]])
+    if len(estimator.steps) == 2:
+        # A single remaining step is fitted bare: the same model without Pipeline overhead.
+        last_name, rest = estimator.steps[1]
+        strip = len(last_name) + 2
+    else:
+        rest, strip = Pipeline(estimator.steps[1:]), 0
+    plain_accuracy = _scores_by_accuracy(rest)
+    reuse = not _has_warm_start(rest)
     outputs = {}
     scores = np.empty((len(candidates), len(folds)))
     for c, cand in enumerate(candidates):
         fparams = {k[len(prefix) :]: v for k, v in cand.items() if k.startswith(prefix)}
-        rparams = {k: v for k, v in cand.items() if not k.startswith(prefix)}
+        rparams = {k[strip:]: v for k, v in cand.items() if not k.startswith(prefix)}
         key = joblib.hash(sorted(fparams.items()))
         step, kind = steps[key]
         if key not in outputs:
-            outputs[key] = step.fit_transform(X) if kind == "pairwise" else step.fit(X).transform(X)
+            if kind == "pairwise":
+                outputs[key] = step.fit_transform(X)
+            elif feature_kernel is not None:
+                features = step.fit(X).transform(X)
+                outputs[key] = clone(feature_kernel).fit_transform(features)
+            else:
+                outputs[key] = step.fit(X).transform(X)
         Z = outputs[key]
+        if feature_kernel is not None:
+            kind = "pairwise"
+        model = clone(rest).set_params(**clone(rparams, safe=False)) if reuse else None
         for f, (tr, te) in enumerate(folds):
-            model = clone(rest).set_params(**rparams)
+            if not reuse:
+                model = clone(rest).set_params(**clone(rparams, safe=False))
             if kind == "pairwise":
                 Z_tr, Z_te = Z[np.ix_(tr, tr)], Z[np.ix_(te, tr)]
             else:
                 Z_tr, Z_te = _safe_indexing(Z, tr), _safe_indexing(Z, te)
             try:
                 model.fit(Z_tr, y[tr])
-                scores[c, f] = model.score(Z_te, y[te])
+                if plain_accuracy:
+                    # What ClassifierMixin.score (accuracy_score) returns, without its checks.
+                    scores[c, f] = float(np.average(model.predict(Z_te) == y[te]))
+                else:
+                    scores[c, f] = model.score(Z_te, y[te])
             except Exception as exc:  # GridSearchCV's error_score=np.nan behaviour
                 warnings.warn(
                     f"Fitting candidate {cand} failed on an inner fold ({exc!r}); its score "

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 
@@ -12,6 +13,24 @@ from ._report import learning_curve_table
 #: The paper's ISO grid (Section 3.1.2): sigma_p in metres, sigma_n dimensionless.
 PAPER_SIGMA_P = (0.005, 0.01, 0.025, 0.05, 0.10, 0.15)
 PAPER_SIGMA_N = (0.05, 0.1, 0.25, 0.5, 1.0, 1.5)
+
+
+@contextlib.contextmanager
+def gram_cache_for(n_samples, n_settings, *, floor=512 * 2**20):
+    """Raise the Gram cache limit so that one Gram per setting of an ``n_samples`` dataset fits.
+
+    The protocol cycles through every grid setting for every drawn training set; a cache that
+    holds all settings' whole-dataset Gram matrices computes each only once. The previous
+    limit is restored afterwards.
+    """
+    from ..kernels import set_cache_limit
+
+    needed = int(1.1 * 8 * n_samples * n_samples * n_settings)
+    previous = set_cache_limit(max(floor, needed))
+    try:
+        yield
+    finally:
+        set_cache_limit(previous)
 
 
 def iso_param_grid(prefix, sigma_p=PAPER_SIGMA_P, sigma_n=PAPER_SIGMA_N):

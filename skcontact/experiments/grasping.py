@@ -6,7 +6,6 @@ import os
 import time
 
 import numpy as np
-from sklearn.linear_model import LogisticRegression
 from sklearn.model_selection import StratifiedKFold
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
@@ -14,6 +13,7 @@ from sklearn.preprocessing import StandardScaler
 from ._common import (
     accuracy_at,
     curves_data,
+    gram_cache_for,
     iso_param_grid,
     run_learning_curves,
     save_learning_curve_figure,
@@ -72,7 +72,9 @@ def methods(X, *, dictionary, grid_p, grid_n):
             make_pipeline(
                 BagOfContacts(dictionary=dictionary, bias=True),
                 StandardScaler(),
-                LogisticRegression(C=1.0, max_iter=1000),
+                # Equal to L2 logistic regression (LogisticRegression(C=1.0)), fitted by
+                # Newton steps in the dual, which is much faster for these small problems.
+                KernelLogisticRegression(C=1.0, kernel="linear"),
             ),
             X,
             iso_param_grid("bagofcontacts", grid_p, grid_n),
@@ -171,18 +173,19 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
     X, y = data.contacts, data.target
     dictionary = dictionary_from_all_contacts(X, random_state=random_state)
     cv = StratifiedKFold(folds, shuffle=True, random_state=random_state)
-    curves, seconds = run_learning_curves(
-        methods(X, dictionary=dictionary, grid_p=grid_p, grid_n=grid_n),
-        y,
-        train_sizes=sizes,
-        cv=cv,
-        n_resamples=resamples,
-        inner_cv=5,
-        fix_params_above=fix_above,
-        n_jobs=n_jobs,
-        random_state=random_state,
-        progress=progress,
-    )
+    with gram_cache_for(n_samples, len(grid_p) * len(grid_n)):
+        curves, seconds = run_learning_curves(
+            methods(X, dictionary=dictionary, grid_p=grid_p, grid_n=grid_n),
+            y,
+            train_sizes=sizes,
+            cv=cv,
+            n_resamples=resamples,
+            inner_cv=5,
+            fix_params_above=fix_above,
+            n_jobs=n_jobs,
+            random_state=random_state,
+            progress=progress,
+        )
     result = ExperimentResult(name="grasping", paper=PAPER)
     result.tables.append(
         (

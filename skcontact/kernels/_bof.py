@@ -441,6 +441,11 @@ class ExpChi2Kernel(TransformerMixin, BaseEstimator):
         self.X_fit_ = X
         return self
 
+    def _skcontact_feature_kernel(self):
+        # Values depend only on the pair of feature rows (scikit-learn's chi2 kernel loops over
+        # pairs), so a grid search may compute one Gram matrix and slice it for every fold.
+        return True
+
     def transform(self, X):
         """Gram rows against the training features.
 
