@@ -35,6 +35,7 @@ PUBLIC_MODULES = (
     "skcontact.linear_model",
     "skcontact.cluster",
     "skcontact.kernel_approximation",
+    "skcontact.gaussian_process",
     "skcontact.placement",
     "skcontact.model_selection",
     "skcontact.datasets",

@@ -126,6 +126,7 @@ PUBLIC_MODULES = (
     "skcontact.linear_model",
     "skcontact.cluster",
     "skcontact.kernel_approximation",
+    "skcontact.gaussian_process",
     "skcontact.placement",
 )
 

@@ -13,6 +13,7 @@ from .kernels import (
     BagOfContacts,
     BhattacharyyaKernel,
     ExpChi2Kernel,
+    MultiChannelContactSets,
     NormalizedExpectedLikelihoodKernel,
 )
 from .linear_model import KernelLogisticRegression
@@ -28,6 +29,7 @@ __all__ = [
     "ContactSets",
     "ExpChi2Kernel",
     "KernelLogisticRegression",
+    "MultiChannelContactSets",
     "NormalizedExpectedLikelihoodKernel",
     "PlacementSearch",
     "PointCloudContactExtractor",

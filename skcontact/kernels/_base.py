@@ -54,6 +54,7 @@ from sklearn.utils.validation import check_is_fitted
 from .._contact_sets import ContactSets, check_contact_sets
 from ._blocks import rows_per_block
 from ._cache import GRAM_CACHE
+from ._compose import KernelOperatorsMixin
 from ._engine import take_rows_cols
 from ._gaussian import build_sigma0
 
@@ -90,7 +91,7 @@ def contact_input_tags(tags):
     return tags
 
 
-class _SetKernelBase(TransformerMixin, BaseEstimator):
+class _SetKernelBase(KernelOperatorsMixin, TransformerMixin, BaseEstimator):
     """Base class of the kernels between contact sets (see the module docstring).
 
     Attributes (after ``fit``)

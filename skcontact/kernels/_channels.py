@@ -1,0 +1,453 @@
+"""Samples with several named contact sets (channels) and a kernel applied per channel.
+
+A scene often has more than one set of contacts: the hand-object and the object-table
+contacts of a grasp, or the contacts of a block with each of its neighbours. The paper
+(Section 2.3) combines one basic kernel per set by multiplying or adding them.
+:class:`MultiChannelContactSets` holds such samples -- one :class:`~skcontact.ContactSets`
+per channel name, all with the same number of samples -- and indexes all channels together,
+so cross-validation hands every channel's kernel a view of its own dataset (and its Gram
+cache keeps working). :class:`ChannelKernel` applies one kernel per channel and combines
+the results.
+"""
+
+from __future__ import annotations
+
+import numbers
+from collections.abc import Mapping
+from types import MappingProxyType
+
+import numpy as np
+from sklearn.base import TransformerMixin, clone
+from sklearn.utils import Bunch
+from sklearn.utils.metaestimators import _BaseComposition
+from sklearn.utils.validation import check_is_fitted
+
+from .._contact_sets import ContactSets, check_contact_sets
+from ._compose import KernelOperatorsMixin, _check_part
+
+__all__ = ["ChannelKernel", "MultiChannelContactSets", "check_multichannel_contact_sets"]
+
+
+class MultiChannelContactSets:
+    """Samples made of several named contact sets (channels).
+
+    Sample ``i`` is the collection ``{name: channels[name][i] for name in names}``. Every
+    channel is a :class:`~skcontact.ContactSets` with the same number of samples; channels may
+    have different numbers of features per contact.
+
+    Indexing follows :class:`~skcontact.ContactSets`: ``X["hand"]`` is a channel,
+    ``X[i]`` (an integer) is sample ``i`` as a dict ``{name: (n_i, d) array}``, and a slice,
+    integer array or boolean mask returns a new ``MultiChannelContactSets`` whose channels
+    are the corresponding views (they keep their ``source`` and global row ``indices``).
+    Since the container has ``shape == (n_samples,)``, scikit-learn's
+    :func:`~sklearn.utils._safe_indexing`, cross-validation splitters and ``GridSearchCV``
+    index it like an array.
+
+    Parameters
+    ----------
+    channels : mapping of str to contact sets
+        Channel name -> a ``ContactSets``, a list of ``(n_i, d)`` arrays or a NaN-padded
+        ``(n_samples, max_n, d)`` array (converted with
+        :func:`~skcontact.utils.check_contact_sets`). At least one channel; all with the same
+        number of samples. The channel order is kept.
+
+    Attributes
+    ----------
+    channels : mapping of str to ContactSets
+        Read-only view of the channels.
+    names : tuple of str
+        Channel names, in order.
+
+    See Also
+    --------
+    ChannelKernel : One kernel per channel, multiplied or added.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcontact.kernels._channels import MultiChannelContactSets
+    >>> hand = [np.zeros((2, 6)), np.ones((3, 6)), np.zeros((1, 6))]
+    >>> table = [np.zeros((4, 3)), np.zeros((0, 3)), np.ones((2, 3))]
+    >>> X = MultiChannelContactSets({"hand": hand, "table": table})
+    >>> len(X), X.names, X["table"].counts.tolist()
+    (3, ('hand', 'table'), [4, 0, 2])
+    >>> view = X[[2, 0]]
+    >>> view["hand"].indices.tolist(), view["hand"].source == X["hand"].source
+    ([2, 0], True)
+    >>> sorted(X[1])
+    ['hand', 'table']
+    """
+
+    # Keep NumPy from treating the container as an array-like in mixed operations.
+    __array_priority__ = -1
+
+    def __init__(self, channels):
+        if isinstance(channels, MultiChannelContactSets):
+            channels = channels.channels
+        if not isinstance(channels, Mapping):
+            raise TypeError(
+                "channels must be a mapping of channel name -> contact sets, got "
+                f"{type(channels).__name__}."
+            )
+        if not channels:
+            raise ValueError("channels must hold at least one channel.")
+        out = {}
+        n = None
+        first = None
+        for name, sets in channels.items():
+            if not isinstance(name, str):
+                raise TypeError(f"channel names must be strings, got {name!r}.")
+            sets = check_contact_sets(sets, name=f"channel {name!r}")
+            if n is None:
+                n, first = len(sets), name
+            elif len(sets) != n:
+                raise ValueError(
+                    f"channel {name!r} has {len(sets)} samples but channel {first!r} has {n}; "
+                    "every channel needs one contact set per sample."
+                )
+            out[name] = sets
+        self._channels = out
+
+    @classmethod
+    def _from_validated(cls, channels):
+        obj = cls.__new__(cls)
+        obj._channels = channels
+        return obj
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def channels(self):
+        """Read-only mapping of channel name -> :class:`~skcontact.ContactSets`."""
+        return MappingProxyType(self._channels)
+
+    @property
+    def names(self):
+        """Channel names, in order."""
+        return tuple(self._channels)
+
+    @property
+    def n_samples(self):
+        """Number of samples."""
+        return len(next(iter(self._channels.values())))
+
+    @property
+    def shape(self):
+        """``(n_samples,)``, so that scikit-learn treats the object as indexable rows."""
+        return (self.n_samples,)
+
+    @property
+    def ndim(self):
+        """Always 1: one entry per sample."""
+        return 1
+
+    def __len__(self):
+        return self.n_samples
+
+    def __contains__(self, name):
+        return name in self._channels
+
+    def __iter__(self):
+        for i in range(len(self)):
+            yield self[i]
+
+    def __repr__(self):
+        parts = ", ".join(
+            f"{name!r}: d={sets.n_features}, mean {sets.counts.mean() if len(sets) else 0:.1f} "
+            "contacts"
+            for name, sets in self._channels.items()
+        )
+        return f"MultiChannelContactSets(n_samples={len(self)}, {{{parts}}})"
+
+    # ------------------------------------------------------------------ indexing
+    def __getitem__(self, key):
+        if isinstance(key, tuple):
+            if len(key) == 2 and key[1] is Ellipsis:
+                key = key[0]
+            else:
+                raise IndexError("MultiChannelContactSets supports only X[key] or X[key, ...].")
+        if isinstance(key, str):
+            try:
+                return self._channels[key]
+            except KeyError:
+                raise KeyError(
+                    f"no channel {key!r}; the channels are {list(self._channels)}."
+                ) from None
+        if isinstance(key, numbers.Integral) and not isinstance(key, bool | np.bool_):
+            return {name: sets[key] for name, sets in self._channels.items()}
+        return self._from_validated({name: sets[key] for name, sets in self._channels.items()})
+
+    def take(self, rows):
+        """Return the samples at positions ``rows`` (views in every channel).
+
+        Parameters
+        ----------
+        rows : array-like of int
+            Positions (may repeat, any order).
+
+        Returns
+        -------
+        MultiChannelContactSets
+            The selected samples.
+        """
+        rows = np.asarray(rows, dtype=np.int64)
+        return self._from_validated({n: s.take(rows) for n, s in self._channels.items()})
+
+
+def check_multichannel_contact_sets(X, *, names=None, name="X"):
+    """Validate multi-channel input and convert it to :class:`MultiChannelContactSets`.
+
+    Parameters
+    ----------
+    X : MultiChannelContactSets or mapping of str to contact sets
+        The samples.
+    names : iterable of str, default=None
+        Channels that must be present.
+    name : str, default="X"
+        Name used in error messages.
+
+    Returns
+    -------
+    MultiChannelContactSets
+        ``X`` itself if it already is one.
+
+    Raises
+    ------
+    TypeError
+        If ``X`` is neither a ``MultiChannelContactSets`` nor a mapping.
+    ValueError
+        If a required channel is missing or the channels disagree in length.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcontact.kernels._channels import check_multichannel_contact_sets
+    >>> X = check_multichannel_contact_sets({"hand": [np.zeros((1, 3))]}, names=["hand"])
+    >>> X.names
+    ('hand',)
+    """
+    if isinstance(X, ContactSets) or not isinstance(X, MultiChannelContactSets | Mapping):
+        raise TypeError(
+            f"{name} must be a MultiChannelContactSets or a mapping of channel name -> contact "
+            f"sets, got {type(X).__name__}."
+        )
+    if not isinstance(X, MultiChannelContactSets):
+        X = MultiChannelContactSets(X)
+    if names is not None:
+        missing = [n for n in names if n not in X]
+        if missing:
+            raise ValueError(f"{name} has no channel {missing[0]!r}; its channels are {X.names}.")
+    return X
+
+
+class ChannelKernel(KernelOperatorsMixin, TransformerMixin, _BaseComposition):
+    """Apply one kernel per channel of multi-channel samples and multiply or add the results.
+
+    For samples with channels ``c = 1..m`` (e.g. hand-object and object-table contacts),
+
+    ``k(X_i, X_j) = prod_c k_c(X_i[c], X_j[c])`` (``combine="product"``) or
+    ``sum_c k_c(X_i[c], X_j[c])`` (``combine="sum"``),
+
+    which is positive semi-definite when every ``k_c`` is (Kroemer et al., 2018, Section 2.3).
+    The kernels are given like the steps of a :class:`~sklearn.pipeline.Pipeline`, so their
+    parameters are ``<channel>__<parameter>`` (``hand__sigma_p``) for ``get_params``,
+    ``set_params`` and ``GridSearchCV``; a whole channel kernel can be replaced by
+    ``set_params(hand=...)`` and switched off by ``set_params(table="drop")``. Weight the
+    channels of a sum with :class:`~skcontact.kernels.ScaledKernel`; give one channel several
+    kernels with :class:`~skcontact.kernels.ProductKernel`.
+
+    Parameters
+    ----------
+    kernels : list of (str, kernel transformer or "drop") tuples
+        Channel name and the kernel applied to that channel (e.g.
+        :class:`~skcontact.BhattacharyyaKernel`). Names must be unique channels of the input,
+        must not contain ``"__"`` and must not be ``"kernels"`` or ``"combine"``. ``"drop"``
+        leaves the channel out; at least one kernel must remain.
+    combine : {"product", "sum"}, default="product"
+        How the channel kernels are combined.
+
+    Attributes
+    ----------
+    kernels_ : list of (str, kernel transformer) tuples
+        The fitted clones of the kernels that are not dropped.
+    named_kernels : Bunch
+        The (unfitted) kernels by channel name.
+
+    See Also
+    --------
+    MultiChannelContactSets : The input container.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcontact.kernels import BhattacharyyaKernel
+    >>> from skcontact.kernels._channels import ChannelKernel, MultiChannelContactSets
+    >>> rng = np.random.default_rng(0)
+    >>> X = MultiChannelContactSets({
+    ...     "hand": [rng.normal(size=(n, 6)) for n in (2, 3, 4)],
+    ...     "table": [rng.normal(size=(n, 6)) for n in (3, 3, 5)],
+    ... })
+    >>> k = ChannelKernel([("hand", BhattacharyyaKernel(sigma_p=1.0)),
+    ...                    ("table", BhattacharyyaKernel(sigma_p=1.0))])
+    >>> K = k.fit_transform(X)
+    >>> K_hand = BhattacharyyaKernel(sigma_p=1.0).fit_transform(X["hand"])
+    >>> K_table = BhattacharyyaKernel(sigma_p=1.0).fit_transform(X["table"])
+    >>> bool(np.allclose(K, K_hand * K_table))
+    True
+    >>> k.set_params(hand__sigma_p=0.5).named_kernels.hand.sigma_p
+    0.5
+    """
+
+    def __init__(self, kernels, combine="product"):
+        self.kernels = kernels
+        self.combine = combine
+
+    # ------------------------------------------------------------------ parameters
+    def get_params(self, deep=True):
+        """Get the parameters, including ``<channel>__<parameter>`` of the kernels.
+
+        Parameters
+        ----------
+        deep : bool, default=True
+            Include the kernels' parameters.
+
+        Returns
+        -------
+        params : dict
+            Parameter names mapped to their values.
+        """
+        return self._get_params("kernels", deep=deep)
+
+    def set_params(self, **params):
+        """Set parameters; ``<channel>=kernel`` replaces a channel's kernel.
+
+        Parameters
+        ----------
+        **params : dict
+            Parameters, e.g. ``hand__sigma_p=0.02`` or ``table="drop"``.
+
+        Returns
+        -------
+        self : ChannelKernel
+            This kernel.
+        """
+        self._set_params("kernels", **params)
+        return self
+
+    @property
+    def named_kernels(self):
+        """The kernels by channel name (a :class:`~sklearn.utils.Bunch`)."""
+        return Bunch(**dict(self.kernels))
+
+    def _validate(self):
+        kernels = self.kernels
+        if not isinstance(kernels, list | tuple) or not kernels:
+            raise TypeError(
+                "kernels must be a non-empty list of (channel name, kernel) tuples, got "
+                f"{kernels!r}."
+            )
+        for item in kernels:
+            if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], str)):
+                raise TypeError(
+                    f"every entry of kernels must be a (channel name, kernel) tuple; got {item!r}."
+                )
+        names = [name for name, _ in kernels]
+        self._validate_names(names)
+        active = []
+        for name, kernel in kernels:
+            if isinstance(kernel, str) and kernel == "drop":
+                continue
+            _check_part(kernel, f"the kernel of channel {name!r}")
+            active.append((name, kernel))
+        if not active:
+            raise ValueError("Every channel is dropped; at least one kernel must remain.")
+        if self.combine not in ("product", "sum"):
+            raise ValueError(f"combine must be 'product' or 'sum', got {self.combine!r}.")
+        return active
+
+    # ------------------------------------------------------------------ estimator API
+    def fit(self, X, y=None):
+        """Fit a clone of every channel's kernel on that channel of ``X``.
+
+        Parameters
+        ----------
+        X : MultiChannelContactSets or mapping of str to contact sets
+            Training samples.
+        y : None
+            Ignored.
+
+        Returns
+        -------
+        self : ChannelKernel
+            The fitted kernel.
+        """
+        active = self._validate()
+        X = check_multichannel_contact_sets(X, names=[n for n, _ in active])
+        self.kernels_ = [(name, clone(k, safe=False).fit(X[name])) for name, k in active]
+        return self
+
+    def _combine(self, mats):
+        out = np.array(mats[0], dtype=np.float64)
+        for K in mats[1:]:
+            K = np.asarray(K, dtype=np.float64)
+            if K.shape != out.shape:
+                raise ValueError(
+                    f"The channel kernels returned matrices of different shapes {out.shape} and "
+                    f"{K.shape}."
+                )
+            if self.combine == "product":
+                out *= K
+            else:
+                out += K
+        return out
+
+    def transform(self, X):
+        """Combined kernel values between ``X`` and the training samples.
+
+        Parameters
+        ----------
+        X : MultiChannelContactSets or mapping of str to contact sets
+            Samples with (at least) the fitted channels.
+
+        Returns
+        -------
+        K : ndarray of shape (n_samples, n_train)
+            Product or sum of the channel kernels.
+        """
+        check_is_fitted(self, "kernels_")
+        X = check_multichannel_contact_sets(X, names=[n for n, _ in self.kernels_])
+        return self._combine([k.transform(X[name]) for name, k in self.kernels_])
+
+    def fit_transform(self, X, y=None):
+        """Fit on ``X`` and return the combined training Gram matrix.
+
+        Parameters
+        ----------
+        X : MultiChannelContactSets or mapping of str to contact sets
+            Training samples.
+        y : None
+            Ignored.
+
+        Returns
+        -------
+        K : ndarray of shape (n_samples, n_samples)
+            Product or sum of the channel Gram matrices.
+        """
+        active = self._validate()
+        X = check_multichannel_contact_sets(X, names=[n for n, _ in active])
+        fitted, mats = [], []
+        for name, k in active:
+            k = clone(k, safe=False)
+            if hasattr(k, "fit_transform"):
+                mats.append(k.fit_transform(X[name]))
+            else:
+                mats.append(k.fit(X[name]).transform(X[name]))
+            fitted.append((name, k))
+        self.kernels_ = fitted
+        return self._combine(mats)
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.requires_fit = True
+        tags.input_tags.two_d_array = False
+        tags.transformer_tags.preserves_dtype = ["float64"]
+        return tags
