@@ -25,8 +25,8 @@ def gram_cache_for(n_samples, n_settings, *, floor=512 * 2**20):
     """
     from ..kernels import set_cache_limit
 
-    needed = int(1.1 * 8 * n_samples * n_samples * n_settings)
-    previous = set_cache_limit(max(floor, needed))
+    needed = max(floor, int(1.1 * 8 * n_samples * n_samples * n_settings))
+    previous = set_cache_limit(needed)
     try:
         yield
     finally:
@@ -65,27 +65,60 @@ def run_learning_curves(
     curves : dict of str to learning-curve result
     seconds : dict of str to float
     """
+    import joblib
+
     from ..model_selection import contact_learning_curve
 
+    # Many small fits are dominated by Python-level work that threads cannot run in parallel:
+    # with several jobs, worker processes are 2-3x faster here and give identical results.
+    # The workers run without the Gram cache: the inner searches compute each drawn set's
+    # Gram once per setting anyway, and a cache growing by gigabytes in a worker makes loky
+    # restart it as a suspected memory leak.
+    processes = n_jobs not in (None, 1)
     curves, seconds = {}, {}
-    for name, (estimator, X, grid) in methods.items():
-        start = time.perf_counter()
-        curves[name] = contact_learning_curve(
-            estimator,
-            X,
-            y,
-            train_sizes=train_sizes,
-            n_resamples=n_resamples,
-            cv=cv,
-            param_grid=grid,
-            inner_cv=inner_cv,
-            fix_params_above=fix_params_above,
-            n_jobs=n_jobs,
-            random_state=random_state,
-            progress=progress,
-        )
-        seconds[name] = time.perf_counter() - start
+    with (
+        joblib.parallel_config(backend="loky" if processes else "threading"),
+        _environment(SKCONTACT_CACHE_BYTES="0" if processes else None),
+    ):
+        for name, (estimator, X, grid) in methods.items():
+            curves[name], seconds[name] = _one_curve(
+                contact_learning_curve,
+                estimator,
+                X,
+                y,
+                train_sizes=train_sizes,
+                n_resamples=n_resamples,
+                cv=cv,
+                param_grid=grid,
+                inner_cv=inner_cv,
+                fix_params_above=fix_params_above,
+                n_jobs=n_jobs,
+                random_state=random_state,
+                progress=progress,
+            )
     return curves, seconds
+
+
+@contextlib.contextmanager
+def _environment(**values):
+    """Set (or, for ``None``, leave alone) environment variables inside the block."""
+    previous = {k: os.environ.get(k) for k, v in values.items() if v is not None}
+    for key in previous:
+        os.environ[key] = values[key]
+    try:
+        yield
+    finally:
+        for key, value in previous.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+
+
+def _one_curve(func, estimator, X, y, **kwargs):
+    start = time.perf_counter()
+    curve = func(estimator, X, y, **kwargs)
+    return curve, time.perf_counter() - start
 
 
 def curves_data(curves, seconds):
