@@ -179,6 +179,7 @@ def save_learning_curve_figure(curves, path, title):
     os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     plot_learning_curves(curves, ax=ax)
+    ax.legend(loc="best")  # curves of different methods may fill any corner
     ax.set_title(title)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
