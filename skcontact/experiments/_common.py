@@ -199,3 +199,68 @@ def have_matplotlib():
     except ImportError:
         return False
     return True
+
+
+def learning_curve_result(
+    name,
+    curves,
+    seconds,
+    *,
+    dataset,
+    paper,
+    compare_at,
+    paper_at,
+    figure_title,
+    output_dir,
+    quick,
+    start,
+):
+    """The :class:`ExperimentResult` of a learning-curve experiment.
+
+    Parameters
+    ----------
+    name : str
+        Experiment name (also the stem of the figure file).
+    curves, seconds : dict
+        Output of :func:`run_learning_curves`.
+    dataset : str
+        Dataset name for the table title.
+    paper : str
+        The paper's reported figures.
+    compare_at : int
+        Training size at which ours and the paper's accuracies are set side by side.
+    paper_at : str
+        The paper's accuracies at that size.
+    figure_title : str
+        Title of the learning-curve figure.
+    output_dir : str
+        Folder for the figure.
+    quick : bool
+        Whether the quick settings were used (recorded in the data).
+    start : float
+        ``time.perf_counter()`` at the start of the experiment.
+
+    Returns
+    -------
+    ExperimentResult
+        Tables, JSON data and the figure path.
+    """
+    from ._report import ExperimentResult, learning_curve_table
+
+    result = ExperimentResult(name=name, paper=paper)
+    result.tables.append((f"Accuracy (%) on {dataset}, mean ± s.e.:", learning_curve_table(curves)))
+    ours = {method: accuracy_at(c, compare_at) for method, c in curves.items()}
+    result.tables.append(
+        (
+            f"At {compare_at} training samples (ours vs paper):",
+            "  ".join(f"{k} {v:.1f} %" for k, v in ours.items()) + f"   | paper: {paper_at}",
+        )
+    )
+    result.data = {"curves": curves_data(curves, seconds), "quick": quick}
+    fig = save_learning_curve_figure(
+        curves, os.path.join(output_dir, f"{name}_learning_curves.png"), figure_title
+    )
+    if fig:
+        result.figures.append(fig)
+    result.seconds = time.perf_counter() - start
+    return result

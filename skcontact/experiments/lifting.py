@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import time
 
 from sklearn.model_selection import StratifiedKFold
@@ -11,12 +10,9 @@ from sklearn.pipeline import make_pipeline
 from ._common import (
     PAPER_SIGMA_N,
     PAPER_SIGMA_P,
-    accuracy_at,
-    curves_data,
+    learning_curve_result,
     run_learning_curves,
-    save_learning_curve_figure,
 )
-from ._report import ExperimentResult, learning_curve_table
 
 PAPER = (
     "60 real lifts, 10-fold CV: Obj-PosNorm 89.3 % vs Obj-Pos 82.7 % at 40 training samples; "
@@ -102,25 +98,16 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
         random_state=random_state,
         progress=progress,
     )
-    result = ExperimentResult(name="lifting", paper=PAPER)
-    result.tables.append(
-        ("Accuracy (%) on make_lifting, mean ± s.e.:", learning_curve_table(curves))
-    )
-    at40 = {name: accuracy_at(c, 40) for name, c in curves.items()}
-    result.tables.append(
-        (
-            "At 40 training samples (ours vs paper):",
-            "  ".join(f"{k} {v:.1f} %" for k, v in at40.items())
-            + "   | paper: Obj-PosNorm 89.3 %, Obj-Pos 82.7 %",
-        )
-    )
-    result.data = {"curves": curves_data(curves, seconds), "quick": quick}
-    fig = save_learning_curve_figure(
+    return learning_curve_result(
+        "lifting",
         curves,
-        os.path.join(output_dir, "lifting_learning_curves.png"),
-        "Lifting: interaction frames and representations (cf. paper Fig. 10)",
+        seconds,
+        dataset="make_lifting",
+        paper=PAPER,
+        compare_at=40,
+        paper_at="Obj-PosNorm 89.3 %, Obj-Pos 82.7 %",
+        figure_title="Lifting: interaction frames and representations (cf. paper Fig. 10)",
+        output_dir=output_dir,
+        quick=quick,
+        start=start,
     )
-    if fig:
-        result.figures.append(fig)
-    result.seconds = time.perf_counter() - start
-    return result

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import os
 import time
 
 from sklearn.model_selection import StratifiedKFold
 from sklearn.pipeline import make_pipeline
 
-from ._common import accuracy_at, curves_data, run_learning_curves, save_learning_curve_figure
-from ._report import ExperimentResult, learning_curve_table
+from ._common import learning_curve_result, run_learning_curves
 
 #: The stacking grids of the paper (Section 3.3.1): zero included, positions in metres.
 STACKING_SIGMA_P = (0.0, 0.005, 0.01, 0.025, 0.05, 0.10)
@@ -93,24 +91,16 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
         random_state=random_state,
         progress=progress,
     )
-    result = ExperimentResult(name="stacking", paper=PAPER)
-    result.tables.append(
-        ("Accuracy (%) on make_stacking, mean ± s.e.:", learning_curve_table(curves))
-    )
-    ours30 = {name: accuracy_at(c, 30) for name, c in curves.items()}
-    result.tables.append(
-        (
-            "At 30 training samples (ours vs paper):",
-            "  ".join(f"{k} {v:.1f} %" for k, v in ours30.items()) + "   | paper: 97.5 % (ARD)",
-        )
-    )
-    result.data = {"curves": curves_data(curves, seconds), "quick": quick}
-    fig = save_learning_curve_figure(
+    return learning_curve_result(
+        "stacking",
         curves,
-        os.path.join(output_dir, "stacking_learning_curves.png"),
-        "Stacking: hyperparameter structures (cf. paper Fig. 12)",
+        seconds,
+        dataset="make_stacking",
+        paper=PAPER,
+        compare_at=30,
+        paper_at="97.5 % (ARD)",
+        figure_title="Stacking: hyperparameter structures (cf. paper Fig. 12)",
+        output_dir=output_dir,
+        quick=quick,
+        start=start,
     )
-    if fig:
-        result.figures.append(fig)
-    result.seconds = time.perf_counter() - start
-    return result
