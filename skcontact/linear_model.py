@@ -13,6 +13,7 @@ reweighted least squares) in the dual, i.e. directly on the Gram matrix of the t
 import contextlib
 import dataclasses
 import numbers
+import threading
 import warnings
 
 import numpy as np
@@ -220,19 +221,51 @@ def _chord_direction(K, factor, f, y, s, C, theta):
 # to help, and on a busy machine its threads slow each factorisation down by up to 10x (the
 # paper's protocol fits ~10^5 such models); they are solved on one BLAS thread.
 _SINGLE_THREAD_BLAS_BELOW = 512
-_BLAS_CONTROLLER = None
+
+
+class _OneBlasThread:
+    """Reference-counted "one BLAS thread" section, safe when entered from several threads.
+
+    The BLAS thread count is process-wide: the first thread to enter limits it, the last one
+    to leave restores the previous setting (a plain ``threadpoolctl`` context per thread could
+    restore the limit in the wrong order and leave BLAS single-threaded for good).
+    """
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._depth = 0
+        self._context = None
+        self._controller = None  # created on first use (inspecting the BLAS libraries is slow)
+
+    def __enter__(self):
+        with self._lock:
+            if self._depth == 0:
+                if self._controller is None:
+                    from threadpoolctl import ThreadpoolController
+
+                    self._controller = ThreadpoolController()
+                self._context = self._controller.limit(limits=1, user_api="blas")
+                self._context.__enter__()
+            self._depth += 1
+        return self
+
+    def __exit__(self, *exc):
+        with self._lock:
+            self._depth -= 1
+            if self._depth == 0:
+                context, self._context = self._context, None
+                context.__exit__(None, None, None)
+        return False
+
+
+_ONE_BLAS_THREAD = _OneBlasThread()
 
 
 def _small_problem_blas_limit(n):
     """Context limiting BLAS to one thread for small Newton systems (no-op otherwise)."""
-    global _BLAS_CONTROLLER
     if n >= _SINGLE_THREAD_BLAS_BELOW:
         return contextlib.nullcontext()
-    if _BLAS_CONTROLLER is None:
-        from threadpoolctl import ThreadpoolController
-
-        _BLAS_CONTROLLER = ThreadpoolController()
-    return _BLAS_CONTROLLER.limit(limits=1, user_api="blas")
+    return _ONE_BLAS_THREAD
 
 
 def _newton_binary(K, y, s, C, fit_intercept, tol, max_iter, work):

@@ -511,3 +511,32 @@ def test_duck_typed_kernel_object_is_copied():
     assert clf.kernel_ is not kern and not hasattr(kern, "X_")
     ref = KernelLogisticRegression(C=0.5, kernel="linear", tol=1e-10).fit(X, y)
     np.testing.assert_allclose(clf.predict_proba(X), ref.predict_proba(X), atol=1e-12)
+
+
+def test_single_blas_thread_section_restores_setting_under_concurrency():
+    import threading
+    import time
+
+    from threadpoolctl import threadpool_info
+
+    from skcontact.linear_model import _ONE_BLAS_THREAD
+
+    def blas_threads():
+        return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+
+    before = blas_threads()
+    inside = []
+
+    def work():
+        for _ in range(50):
+            with _ONE_BLAS_THREAD:
+                inside.append(blas_threads())
+                time.sleep(1e-4)
+
+    threads = [threading.Thread(target=work) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert all(all(n == 1 for n in counts) for counts in inside)
+    assert blas_threads() == before
