@@ -370,13 +370,17 @@ def _shared_first_step_search(estimator, X, y, candidates, inner, groups):
         key = joblib.hash(sorted(fparams.items()))
         step, kind = steps[key]
         if key not in outputs:
-            if kind == "pairwise":
-                outputs[key] = step.fit_transform(X)
-            elif feature_kernel is not None:
-                features = step.fit(X).transform(X)
-                outputs[key] = clone(feature_kernel).fit_transform(features)
-            else:
-                outputs[key] = step.fit(X).transform(X)
+            try:
+                if kind == "pairwise":
+                    outputs[key] = step.fit_transform(X)
+                elif feature_kernel is not None:
+                    features = step.fit(X).transform(X)
+                    outputs[key] = clone(feature_kernel).fit_transform(features)
+                else:
+                    outputs[key] = step.fit(X).transform(X)
+            except Exception:
+                # Let GridSearchCV handle (score, warn about or raise) a failing setting.
+                return None
         Z = outputs[key]
         if feature_kernel is not None:
             kind = "pairwise"

@@ -656,3 +656,12 @@ def test_shared_first_step_search_declines_other_estimators():
     assert ms._shared_first_step_search(learned, X, y, grid, StratifiedKFold(3), None) is None
     plain = LogisticRegression()
     assert ms._shared_first_step_search(plain, X, y, [{"C": 1.0}], StratifiedKFold(3), None) is None
+
+
+def test_shared_first_step_search_defers_failing_settings_to_gridsearchcv():
+    from skcontact import BhattacharyyaKernel, KernelLogisticRegression
+
+    X, y = _contact_problem()
+    estimator = make_pipeline(BhattacharyyaKernel(), KernelLogisticRegression())
+    grid = list(ParameterGrid({"bhattacharyyakernel__sigma_p": [0.01, -1.0]}))
+    assert ms._shared_first_step_search(estimator, X, y, grid, StratifiedKFold(3), None) is None
