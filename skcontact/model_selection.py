@@ -334,9 +334,11 @@ def _shared_first_step_search(estimator, X, y, candidates, inner, groups):
             if owner != name and owner not in rest_names:
                 return None
     steps = {}
+    step_keys = []  # per candidate, the key of its first-step setting in ``steps``
     for cand in candidates:
         fparams = {k[len(prefix) :]: v for k, v in cand.items() if k.startswith(prefix)}
         key = joblib.hash(sorted(fparams.items()))
+        step_keys.append(key)
         if key not in steps:
             step = clone(first).set_params(**fparams)
             kind = _first_step_kind(step)
@@ -364,10 +366,8 @@ def _shared_first_step_search(estimator, X, y, candidates, inner, groups):
     reuse = not _has_warm_start(rest)
     outputs = {}
     scores = np.empty((len(candidates), len(folds)))
-    for c, cand in enumerate(candidates):
-        fparams = {k[len(prefix) :]: v for k, v in cand.items() if k.startswith(prefix)}
+    for c, (cand, key) in enumerate(zip(candidates, step_keys)):
         rparams = {k[strip:]: v for k, v in cand.items() if not k.startswith(prefix)}
-        key = joblib.hash(sorted(fparams.items()))
         step, kind = steps[key]
         if key not in outputs:
             try:
