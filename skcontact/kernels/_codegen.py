@@ -28,7 +28,7 @@ import numba
 import numpy as np
 
 from ._engine import BLOCK as _ENGINE_BLOCK
-from ._engine import block_generic, finish_block
+from ._engine import block_generic, exp_times, ldl_generic, special_value
 
 # Pairs per block; a literal here so that numba's on-disk cache of this file is invalidated
 # when it changes (numba does not track globals imported from other modules).
@@ -38,7 +38,7 @@ if BLOCK != _ENGINE_BLOCK:
         "skcontact.kernels._unrolled is out of date; run python -m skcontact.kernels._codegen"
     )
 
-_NJIT = {{"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}}
+_NJIT = {{"cache": True, "nogil": True, "fastmath": {{"contract"}}, "error_model": "numpy"}}
 '''
 
 
@@ -47,7 +47,7 @@ def _tri(m, c):
 
 
 def _pair_body(d, indent, diagonal=False):
-    """Statements computing ``det_`` and ``q_`` of the pair (row ``i``, lane ``t``).
+    """Statements computing ``q_`` and ``pinv`` (and, ``diagonal``, ``det_``) of one pair.
 
     With ``diagonal`` the row operand is the lane's own set (pairs ``(j, j)``): the same
     operations on the same values, hence bitwise the values of the pair path.
@@ -62,12 +62,16 @@ def _pair_body(d, indent, diagonal=False):
     for k in range(d):
         row = f"z{k}[t]" if diagonal else f"mx{k}"
         lines.append(f"b{k} = {row} - z{k}[t]")
-    lines.append("det_ = 1.0")
+    if diagonal:
+        lines.append("det_ = 1.0")
+    lines.append("pinv = 1.0")
     lines.append("q_ = 0.0")
     for k in range(d):
         lines.append(f"a{k}_{k} = max(a{k}_{k}, floor)")
         lines.append(f"iv = 1.0 / a{k}_{k}")
-        lines.append(f"det_ *= a{k}_{k}")
+        if diagonal:
+            lines.append(f"det_ *= a{k}_{k}")
+        lines.append("pinv *= iv")
         lines.append(f"q_ += b{k} * b{k} * iv")
         for m in range(k + 1, d):
             lines.append(f"l{m} = a{m}_{k} * iv")
@@ -88,21 +92,22 @@ def _function_source(d):
         load.append(f"    y{e} = Hy[{e}, j0 : j0 + BLOCK]")
     for k in range(d):
         load.append(f"    z{k} = My[{k}, j0 : j0 + BLOCK]")
-    load.append("    ri = Rx[i]")
-    load.append("    ry = Ry[j0 : j0 + BLOCK]")
+    load.append("    gi = Gx[i]")
+    load.append("    gy = Gy[j0 : j0 + BLOCK]")
+    load.append("    ex = expo[j0 : j0 + BLOCK]")
+    load.append("    ra = ratio[j0 : j0 + BLOCK]")
     body = "\n".join(_pair_body(d, 8))
     load = "\n".join(load)
     return f'''
 
 @numba.njit(**_NJIT)
-def block_d{d}(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
-    """Pairs (i, j0 + t), t < BLOCK (d = {d}): det S, -dmu^T S^-1 dmu / 8, sqrt(R_i R_j / det S)."""
+def block_d{d}(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor):
+    """Pairs (i, j), j0 <= j < j0 + BLOCK (d = {d}): expo[j] = -q / 8, ratio[j] = G_i G_j / sqrt(det S)."""
 {load}
     for t in range(BLOCK):
 {body}
-        det[t] = det_
-        expo[t] = -0.125 * q_
-        ratio[t] = math.sqrt(ri * ry[t]) / math.sqrt(det_)
+        ex[t] = -0.125 * q_
+        ra[t] = (gi * gy[t]) * math.sqrt(pinv)
 '''
 
 
@@ -115,13 +120,14 @@ def _diag_source(d):
     return f'''
 
 @numba.njit(**_NJIT)
-def diag_d{d}(H, M, n, det_out, floor):
-    """det Sigma~_j for all sets j < n via the pair path applied to (j, j) (d = {d})."""
+def diag_d{d}(H, M, n, det_out, pinv_out, floor):
+    """det Sigma~_j and the pair path's 1 / det S of (j, j), for all sets j < n (d = {d})."""
     for j0 in range(0, n, BLOCK):
 {load}
         for t in range(BLOCK):
 {body}
             det_out[j0 + t] = det_
+            pinv_out[j0 + t] = pinv
 '''
 
 
@@ -131,18 +137,18 @@ _DRIVERS = '''
 def rows_{name}(
     Hx,
     Mx,
-    Rx,
+    Gx,
     LRx,
     Ex,
     Bx,
-    Cx,
+    SPx,
     Hy,
     My,
-    Ry,
+    Gy,
     LRy,
     Ey,
     By,
-    Cy,
+    SPy,
     ny,
     r0,
     r1,
@@ -153,29 +159,24 @@ def rows_{name}(
 ):
     """Fill out[i - row_offset, j] for r0 <= i < r1 and all j (j >= i when symmetric)."""
     d = Mx.shape[0]
-    det = np.empty(BLOCK)
-    expo = np.empty(BLOCK)
-    ratio = np.empty(BLOCK)
-    vals = np.empty(BLOCK)
+    expo = np.empty(Hy.shape[1])
+    ratio = np.empty(Hy.shape[1])
     work = np.empty((d * (d + 1)) // 2 + 2 * d)
     for i in range(r0, r1):
         start = i if symmetric else 0
         orow = out[i - row_offset]
-        row_special = Ex[i] | Bx[i]
+        if Ex[i] | Bx[i]:
+            # An empty or extreme row set: every pair takes the special path.
+            for j in range(start, ny):
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
+            continue
         for j0 in range(start, ny, BLOCK):
-            {block}(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor)
-            stop = min(BLOCK, ny - j0)
-            dst = orow[j0 : j0 + stop]
-            if row_special == 0 and Cy[j0 + BLOCK] == Cy[j0]:
-                # No empty set and no extreme scale among these pairs.
-                for t in range(stop):
-                    dst[t] = min(math.exp(expo[t]) * ratio[t], 1.0)
-            else:
-                finish_block(
-                    Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j0, expo, ratio, vals, work, floor
-                )
-                for t in range(stop):
-                    dst[t] = vals[t]
+            {block}(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor)
+        exp_times(expo, ratio, orow, start, ny)
+        for s in range(SPy.shape[0]):
+            j = SPy[s]
+            if j >= start:
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
 
 
 '''
@@ -183,15 +184,15 @@ def rows_{name}(
 
 _DIAG_GENERIC = '''
 @numba.njit(**_NJIT)
-def diag_generic(H, M, n, det_out, floor):
-    """det Sigma~_i through the pair path applied to (i, i) (bitwise the pair values)."""
-    det = np.empty(BLOCK)
-    expo = np.empty(BLOCK)
-    ratio = np.empty(BLOCK)
-    ones = np.ones(H.shape[1])
+def diag_generic(H, M, n, det_out, pinv_out, floor):
+    """det Sigma~_i and 1 / det S of (i, i) through the pair path's factorisation."""
+    d = M.shape[0]
+    ntri = (d * (d + 1)) // 2
+    A = np.empty(ntri)
+    bb = np.empty(d)
+    lv = np.empty(d)
     for i in range(n):
-        block_generic(H, M, ones, i, H, M, ones, i, det, expo, ratio, floor)
-        det_out[i] = det[0]
+        det_out[i], pinv_out[i], _ = ldl_generic(H, M, i, H, M, i, A, bb, lv, floor)
 '''
 
 

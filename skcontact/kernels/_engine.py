@@ -10,13 +10,18 @@ structure-of-arrays layout so that the per-pair loops vectorise across pairs,
 
 * ``H[:, i]`` -- the lower triangle of ``Sigma~_i / 2`` (packed row by row),
 * ``M[:, i]`` -- ``mu~_i``,
-* ``R[i] = sqrt(det Sigma~_i)`` and ``LR[i] = log R[i]``.
+* ``G[i] = det(Sigma~_i)^(1/4)`` and ``LR[i] = log det(Sigma~_i) / 2``.
 
 Per pair only ``S = H_i + H_j = (Sigma~_i + Sigma~_j) / 2`` is factorised (square-root-free
-LDL^T, right-looking, ``d`` divisions), giving ``det S`` and ``q = dmu^T S^-1 dmu`` by the same
-forward substitution, and
+LDL^T, right-looking, ``d`` divisions), giving ``1 / det S`` as the product of the reciprocal
+pivots and ``q = dmu^T S^-1 dmu`` by the same forward substitution, and
 
-    k = exp(-q / 8) * sqrt(R_i R_j) / sqrt(det S)           (= exp(-D_B), clipped to <= 1).
+    k = exp(-q / 8) * G_i G_j * sqrt(1 / det S)          (= exp(-D_B), clipped to <= 1),
+
+with one square root and no further division per pair. ``G_i`` is rounded (by an ulp or two)
+so that the pair path gives exactly 1 on identical sets. The exponential is a vectorisable
+polynomial (:mod:`._fastexp`, relative error below 1e-15; values below ``exp(-708)`` are 0),
+applied to a whole row of pairs at once.
 
 For whitened sets every pivot of every pair matrix is ``>= 1`` exactly (``S >= I``), so
 pivots are clamped at 1, which removes rounding trouble of nearly singular sets. Pairs
@@ -29,7 +34,8 @@ The per-``d`` pair loops are generated (``_codegen.py`` -> ``_unrolled.py``), fu
 unrolled, and vectorise across the ``BLOCK`` pairs of one row block; ``d`` above
 ``_codegen.MAX_UNROLLED_D`` uses the loop version :func:`block_generic`. Every value is
 produced by the same sequence of IEEE operations whatever the position of the pair in a
-block (fastmath is off), so values do not depend on how the Gram matrix is tiled:
+block (the only fast-math flag is ``contract``, i.e. fused multiply-adds in fixed places;
+no reassociation), so values do not depend on how the Gram matrix is tiled:
 ``k(i, j) == k(j, i)`` and ``k(i, i) == 1`` exactly, and slices of a Gram matrix equal
 directly computed blocks bit for bit (which the Gram cache relies on).
 """
@@ -42,10 +48,12 @@ import math
 import numba
 import numpy as np
 
+from ._fastexp import exp_neg_scalar
+
 # Width of a block of pairs processed together (one SIMD-friendly inner loop).
 BLOCK = 64
 
-_NJIT = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
+_NJIT = {"cache": True, "nogil": True, "fastmath": {"contract"}, "error_model": "numpy"}
 
 
 @numba.njit(**_NJIT)
@@ -82,40 +90,48 @@ def moments(points, offsets):
 
 
 @numba.njit(**_NJIT)
-def block_generic(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
-    """``det S``, ``-q / 8`` and ``sqrt(R_i R_j) / sqrt(det S)`` for pairs ``(i, j0 + t)``.
+def ldl_generic(Hx, Mx, i, Hy, My, j, A, bb, lv, floor):
+    """``(det S, 1 / det S, q)`` of one pair: the unrolled factorisation, as loops."""
+    d = Mx.shape[0]
+    ntri = (d * (d + 1)) // 2
+    for e in range(ntri):
+        A[e] = Hx[e, i] + Hy[e, j]
+    for k in range(d):
+        bb[k] = Mx[k, i] - My[k, j]
+    det_ = 1.0
+    pinv = 1.0
+    q_ = 0.0
+    for k in range(d):
+        kk = (k * (k + 1)) // 2 + k
+        A[kk] = max(A[kk], floor)
+        iv = 1.0 / A[kk]
+        det_ *= A[kk]
+        pinv *= iv
+        q_ += bb[k] * bb[k] * iv
+        for m in range(k + 1, d):
+            base = (m * (m + 1)) // 2
+            lv[m] = A[base + k] * iv
+            bb[m] -= lv[m] * bb[k]
+            for c in range(k + 1, m + 1):
+                A[base + c] -= lv[m] * A[(c * (c + 1)) // 2 + k]
+    return det_, pinv, q_
+
+
+@numba.njit(**_NJIT)
+def block_generic(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor):
+    """``expo[j] = -q / 8`` and ``ratio[j] = G_i G_j / sqrt(det S)`` for ``j0 <= j < j0 + BLOCK``.
 
     The same operations as the unrolled ``_unrolled.block_d*`` functions, as loops (used for
     ``d`` above ``_codegen.MAX_UNROLLED_D``).
     """
     d = Mx.shape[0]
-    ntri = (d * (d + 1)) // 2
-    A = np.empty(ntri)
+    A = np.empty((d * (d + 1)) // 2)
     bb = np.empty(d)
     lv = np.empty(d)
-    for t in range(BLOCK):
-        j = j0 + t
-        for e in range(ntri):
-            A[e] = Hx[e, i] + Hy[e, j]
-        for k in range(d):
-            bb[k] = Mx[k, i] - My[k, j]
-        det_ = 1.0
-        q_ = 0.0
-        for k in range(d):
-            kk = (k * (k + 1)) // 2 + k
-            A[kk] = max(A[kk], floor)
-            iv = 1.0 / A[kk]
-            det_ *= A[kk]
-            q_ += bb[k] * bb[k] * iv
-            for m in range(k + 1, d):
-                base = (m * (m + 1)) // 2
-                lv[m] = A[base + k] * iv
-                bb[m] -= lv[m] * bb[k]
-                for c in range(k + 1, m + 1):
-                    A[base + c] -= lv[m] * A[(c * (c + 1)) // 2 + k]
-        det[t] = det_
-        expo[t] = -0.125 * q_
-        ratio[t] = math.sqrt(Rx[i] * Ry[j]) / math.sqrt(det_)
+    for j in range(j0, j0 + BLOCK):
+        _, pinv, q_ = ldl_generic(Hx, Mx, i, Hy, My, j, A, bb, lv, floor)
+        expo[j] = -0.125 * q_
+        ratio[j] = (Gx[i] * Gy[j]) * math.sqrt(pinv)
 
 
 @numba.njit(**_NJIT)
@@ -160,28 +176,21 @@ def _ldl_log_xy(Hx, Mx, i, Hy, My, j, d, work, floor):
 
 
 @numba.njit(**_NJIT)
-def finish_block(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j0, expo, ratio, vals, work, floor):
-    """Kernel values ``exp(expo) * ratio`` of pairs ``(i, j0 + t)``; empty and extreme sets."""
-    special = Ex[i] | Bx[i]
-    for t in range(BLOCK):
-        special |= Ey[j0 + t] | By[j0 + t]
-    if special == 0:
-        # Common case: no empty set, no extreme scale in this block.
-        for t in range(BLOCK):
-            vals[t] = min(math.exp(expo[t]) * ratio[t], 1.0)
-        return
-    d = Mx.shape[0]
-    for t in range(BLOCK):
-        j = j0 + t
-        if Ex[i] == 1 or Ey[j] == 1:
-            vals[t] = 1.0 if (Ex[i] == 1 and Ey[j] == 1) else 0.0
-        elif Bx[i] == 1 or By[j] == 1:
-            # Extreme scales: the same factorisation in the log domain.
-            logdet, q, _ = _ldl_log_xy(Hx, Mx, i, Hy, My, j, d, work, floor)
-            v = math.exp(-0.125 * q + (0.5 * (LRx[i] + LRy[j]) - 0.5 * logdet))
-            vals[t] = min(v, 1.0) if v >= 0.0 else 0.0
-        else:
-            vals[t] = min(math.exp(expo[t]) * ratio[t], 1.0)
+def exp_times(expo, ratio, out, j0, j1):
+    """``out[j] = min(exp(expo[j]) * ratio[j], 1)`` for ``j0 <= j < j1`` (vectorised exp)."""
+    for j in range(j0, j1):
+        out[j] = min(exp_neg_scalar(expo[j]) * ratio[j], 1.0)
+
+
+@numba.njit(**_NJIT)
+def special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor):
+    """Kernel value of a pair with an empty set or a set of extreme scale."""
+    if Ex[i] == 1 or Ey[j] == 1:
+        return 1.0 if (Ex[i] == 1 and Ey[j] == 1) else 0.0
+    # Extreme scales: the same factorisation in the log domain.
+    logdet, q, _ = _ldl_log_xy(Hx, Mx, i, Hy, My, j, Mx.shape[0], work, floor)
+    v = math.exp(-0.125 * q + (0.5 * (LRx[i] + LRy[j]) - 0.5 * logdet))
+    return min(v, 1.0) if v >= 0.0 else 0.0
 
 
 @numba.njit(**_NJIT)
@@ -216,11 +225,36 @@ def prepare_arrays(means, covs, counts, diag_add, whiten, npad):
 
 
 @numba.njit(**_NJIT)
-def finalize_stats(H, M, E, det, n, floor):
-    """``R``, ``LR``, ``BIG`` from the diagonal determinants; index of a bad set or -1."""
+def _unit_diagonal_factor(pinv_ii):
+    """``G ~ det(Sigma~)^(1/4)`` with ``min(G * G * sqrt(pinv_ii), 1) == 1`` exactly.
+
+    ``pinv_ii`` is the pair path's ``1 / det S`` of the pair (i, i), so that the pair path gives
+    exactly 1 on identical sets: the smallest double with ``fl(fl(G G) sqrt(pinv_ii)) >= 1``
+    (it differs from the exact fourth root by an ulp or two).
+    """
+    s = math.sqrt(pinv_ii)
+    g = 1.0 / math.sqrt(s)
+    if not (np.isfinite(g) and g > 0.0 and np.isfinite(g * g * s)):
+        return 1.0  # only sets that take the log-domain path (never used there)
+    # The rounded fourth root is within a few ulps of the answer; bounded search around it.
+    for _ in range(16):
+        if (g * g) * s >= 1.0:
+            break
+        g = np.nextafter(g, np.inf)
+    for _ in range(16):
+        lower = np.nextafter(g, 0.0)
+        if (lower * lower) * s < 1.0:
+            break
+        g = lower
+    return g
+
+
+@numba.njit(**_NJIT)
+def finalize_stats(H, M, E, det, pinv, n, floor):
+    """``G``, ``LR``, ``BIG`` from the diagonal factorisations; index of a bad set or -1."""
     d = M.shape[0]
     npad = H.shape[1]
-    R = np.ones(npad)
+    G = np.ones(npad)
     LR = np.zeros(npad)
     BIG = np.zeros(npad, dtype=np.uint8)
     work = np.empty((d * (d + 1)) // 2 + 2 * d)
@@ -241,17 +275,21 @@ def finalize_stats(H, M, E, det, n, floor):
             if bad < 0:
                 bad = i
             continue
-        R[i] = math.sqrt(det[i])
         LR[i] = 0.5 * logdet
         # Sets whose determinants (or those of their pair matrices, whose eigenvalues lie
         # between the smallest pivot and the trace) could leave the floating-point range are
         # evaluated in the log domain.
         if trace > big_trace or minpiv < tiny or not (det[i] > 0.0) or not np.isfinite(det[i]):
             BIG[i] = 1
-    return R, LR, BIG, bad
+        else:
+            G[i] = _unit_diagonal_factor(pinv[i])
+    return G, LR, BIG, bad
 
 
 MIRROR_ROWS = 64
+# Side of the square tiles of the mirror copy: a tile's rows (one cache line each) stay in
+# L1 while it is transposed; a row-by-row copy of columns would stride through memory.
+_TILE = 8
 
 
 @numba.njit(**_NJIT)
@@ -261,10 +299,14 @@ def mirror_strip(out, r0, r1):
     for a in range(r0, r1):
         for b in range(a + 1, r1):
             out[b, a] = out[a, b]
-    for j in range(r1, n):
-        dst = out[j]
-        for a in range(r0, r1):
-            dst[a] = out[a, j]
+    for j0 in range(r1, n, _TILE):
+        j1 = min(j0 + _TILE, n)
+        for a0 in range(r0, r1, _TILE):
+            a1 = min(a0 + _TILE, r1)
+            for j in range(j0, j1):
+                dst = out[j]
+                for a in range(a0, a1):
+                    dst[a] = out[a, j]
 
 
 @numba.njit(**_NJIT)
@@ -296,18 +338,16 @@ def _functions(d):
 class SetStats:
     """Prepared per-set statistics for one ``D = diag(Sigma0) + reg_covar * I``."""
 
-    __slots__ = ("BIG", "E", "H", "LR", "M", "R", "SC", "d", "floor", "n")
+    __slots__ = ("BIG", "E", "G", "H", "LR", "M", "SP", "d", "floor", "n")
 
-    def __init__(self, H, M, R, LR, E, BIG, n, d, floor):
-        self.H, self.M, self.R, self.LR, self.E, self.BIG = H, M, R, LR, E, BIG
+    def __init__(self, H, M, G, LR, E, BIG, n, d, floor):
+        self.H, self.M, self.G, self.LR, self.E, self.BIG = H, M, G, LR, E, BIG
         self.n, self.d, self.floor = n, d, floor
-        # SC[j] = number of special (empty or extreme) sets before column j: a block of
-        # columns needs the slow path only when SC differs across it.
-        self.SC = np.zeros(H.shape[1] + 1, dtype=np.int64)
-        np.cumsum((E | BIG) != 0, out=self.SC[1:])
+        # Indices of the special (empty or extreme) sets, which take the slow path.
+        self.SP = np.flatnonzero((E | BIG) != 0).astype(np.int64)
 
     def arrays(self):
-        return self.H, self.M, self.R, self.LR, self.E, self.BIG, self.SC
+        return self.H, self.M, self.G, self.LR, self.E, self.BIG, self.SP
 
     @property
     def nbytes(self):
@@ -337,8 +377,9 @@ def prepare_stats(means, covs, counts, diag_add, *, name="X", sample_ids=None):
     # clamping at 1 only removes rounding errors of ill-conditioned sets.
     floor = 1.0 if whiten else 0.0
     det = np.ones(npad)
-    _functions(d)[1](H, M, n, det, floor)
-    R, LR, BIG, bad = finalize_stats(H, M, E, det, n, floor)
+    pinv = np.ones(npad)
+    _functions(d)[1](H, M, n, det, pinv, floor)
+    G, LR, BIG, bad = finalize_stats(H, M, E, det, pinv, n, floor)
     if bad >= 0:
         sample = bad if sample_ids is None else int(sample_ids[bad])
         raise ValueError(
@@ -347,7 +388,7 @@ def prepare_stats(means, covs, counts, diag_add, *, name="X", sample_ids=None):
             f"{d} dimensions and Sigma0 + reg_covar * I is singular there, or the values are too "
             "large). Use reg_covar > 0 or a positive Sigma0 in those dimensions."
         )
-    return SetStats(H, M, R, LR, E, BIG, n, d, floor)
+    return SetStats(H, M, G, LR, E, BIG, n, d, floor)
 
 
 def _symmetric_row_splits(n, n_tasks):
@@ -386,13 +427,7 @@ def store_strip(out, strip, c0, c1):
         dst = out[a]
         for j in range(a, n):
             dst[j] = src[j]
-    for a in range(c0, c1):
-        for b in range(a + 1, c1):
-            out[b, a] = out[a, b]
-    for j in range(c1, n):
-        dst = out[j]
-        for a in range(c0, c1):
-            dst[a] = out[a, j]
+    mirror_strip(out, c0, c1)
 
 
 @numba.njit(**_NJIT)
@@ -406,14 +441,7 @@ def place_upper_block(out, block, r0):
         dst = out[a]
         for j in range(a, n):
             dst[j] = src[j - r0]
-    r1 = r0 + nr
-    for a in range(r0, r1):
-        for b in range(a + 1, r1):
-            out[b, a] = out[a, b]
-    for j in range(r1, n):
-        dst = out[j]
-        for a in range(r0, r1):
-            dst[a] = out[a, j]
+    mirror_strip(out, r0, r0 + nr)
 
 
 def _sym_task(out, sx, r0, r1):

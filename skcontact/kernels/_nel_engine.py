@@ -24,12 +24,12 @@ backend (e.g. dask) that return their columns.
 from __future__ import annotations
 
 import itertools
-import math
 
 import numpy as np
 from joblib import effective_n_jobs
-from numba import njit, types
-from numba.extending import intrinsic
+from numba import njit
+
+from ._fastexp import exp_neg_scalar as _exp_neg_scalar
 
 __all__ = [
     "exp_neg",
@@ -44,50 +44,9 @@ _SERIAL_PAIRS = 16_000_000
 # Target number of column points per work block (the buffers then stay in L1/L2 cache).
 _BLOCK_POINTS = 1024
 
-_LN2_HI = 6.93147180369123816490e-01
-_LN2_LO = 1.90821492927058770002e-10
-_INV_LN2 = 1.44269504088896338700e00
-# exp(t) for t below this is returned as exactly 0 (true value < 3.4e-308).
-_EXP_FLOOR = -708.0
-
 # Numba fast-math flags: allow contraction into FMA and ignoring the sign of zero, but keep
 # reassociation off so that the range reduction of ``exp_neg`` is evaluated as written.
 _FASTMATH = {"nsz", "contract", "arcp"}
-
-
-@intrinsic
-def _int64_bits_as_float64(typingctx, x):
-    sig = types.float64(types.int64)
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], context.get_value_type(types.float64))
-
-    return sig, codegen
-
-
-@njit(inline="always", fastmath=_FASTMATH, cache=True)
-def _exp_neg_scalar(t):
-    # exp(t) for t <= 0, branch-free so that loops calling it vectorise.
-    tc = max(t, _EXP_FLOOR)
-    k = math.floor(tc * _INV_LN2 + 0.5)
-    r = (tc - k * _LN2_HI) - k * _LN2_LO
-    # Taylor polynomial of exp on |r| <= ln(2) / 2 (truncation error < 2e-17), Horner form.
-    p = 1.0 / 6227020800.0
-    p = p * r + 1.0 / 479001600.0
-    p = p * r + 1.0 / 39916800.0
-    p = p * r + 1.0 / 3628800.0
-    p = p * r + 1.0 / 362880.0
-    p = p * r + 1.0 / 40320.0
-    p = p * r + 1.0 / 5040.0
-    p = p * r + 1.0 / 720.0
-    p = p * r + 1.0 / 120.0
-    p = p * r + 1.0 / 24.0
-    p = p * r + 1.0 / 6.0
-    p = p * r + 0.5
-    p = p * r + 1.0
-    p = p * r + 1.0
-    scale = _int64_bits_as_float64((np.int64(k) + 1023) << 52)
-    return 0.0 if t < _EXP_FLOOR else p * scale
 
 
 @njit(fastmath=_FASTMATH, nogil=True, cache=True)

@@ -9,7 +9,7 @@ import numba
 import numpy as np
 
 from ._engine import BLOCK as _ENGINE_BLOCK
-from ._engine import block_generic, finish_block
+from ._engine import block_generic, exp_times, ldl_generic, special_value
 
 # Pairs per block; a literal here so that numba's on-disk cache of this file is invalidated
 # when it changes (numba does not track globals imported from other modules).
@@ -19,48 +19,49 @@ if BLOCK != _ENGINE_BLOCK:
         "skcontact.kernels._unrolled is out of date; run python -m skcontact.kernels._codegen"
     )
 
-_NJIT = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
+_NJIT = {"cache": True, "nogil": True, "fastmath": {"contract"}, "error_model": "numpy"}
 
 
 @numba.njit(**_NJIT)
-def block_d1(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
-    """Pairs (i, j0 + t), t < BLOCK (d = 1): det S, -dmu^T S^-1 dmu / 8, sqrt(R_i R_j / det S)."""
+def block_d1(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor):
+    """Pairs (i, j), j0 <= j < j0 + BLOCK (d = 1): expo[j] = -q / 8, ratio[j] = G_i G_j / sqrt(det S)."""
     hx0 = Hx[0, i]
     mx0 = Mx[0, i]
     y0 = Hy[0, j0 : j0 + BLOCK]
     z0 = My[0, j0 : j0 + BLOCK]
-    ri = Rx[i]
-    ry = Ry[j0 : j0 + BLOCK]
+    gi = Gx[i]
+    gy = Gy[j0 : j0 + BLOCK]
+    ex = expo[j0 : j0 + BLOCK]
+    ra = ratio[j0 : j0 + BLOCK]
     for t in range(BLOCK):
         a0_0 = hx0 + y0[t]
         b0 = mx0 - z0[t]
-        det_ = 1.0
+        pinv = 1.0
         q_ = 0.0
         a0_0 = max(a0_0, floor)
         iv = 1.0 / a0_0
-        det_ *= a0_0
+        pinv *= iv
         q_ += b0 * b0 * iv
-        det[t] = det_
-        expo[t] = -0.125 * q_
-        ratio[t] = math.sqrt(ri * ry[t]) / math.sqrt(det_)
+        ex[t] = -0.125 * q_
+        ra[t] = (gi * gy[t]) * math.sqrt(pinv)
 
 
 @numba.njit(**_NJIT)
 def rows_d1(
     Hx,
     Mx,
-    Rx,
+    Gx,
     LRx,
     Ex,
     Bx,
-    Cx,
+    SPx,
     Hy,
     My,
-    Ry,
+    Gy,
     LRy,
     Ey,
     By,
-    Cy,
+    SPy,
     ny,
     r0,
     r1,
@@ -71,34 +72,29 @@ def rows_d1(
 ):
     """Fill out[i - row_offset, j] for r0 <= i < r1 and all j (j >= i when symmetric)."""
     d = Mx.shape[0]
-    det = np.empty(BLOCK)
-    expo = np.empty(BLOCK)
-    ratio = np.empty(BLOCK)
-    vals = np.empty(BLOCK)
+    expo = np.empty(Hy.shape[1])
+    ratio = np.empty(Hy.shape[1])
     work = np.empty((d * (d + 1)) // 2 + 2 * d)
     for i in range(r0, r1):
         start = i if symmetric else 0
         orow = out[i - row_offset]
-        row_special = Ex[i] | Bx[i]
+        if Ex[i] | Bx[i]:
+            # An empty or extreme row set: every pair takes the special path.
+            for j in range(start, ny):
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
+            continue
         for j0 in range(start, ny, BLOCK):
-            block_d1(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor)
-            stop = min(BLOCK, ny - j0)
-            dst = orow[j0 : j0 + stop]
-            if row_special == 0 and Cy[j0 + BLOCK] == Cy[j0]:
-                # No empty set and no extreme scale among these pairs.
-                for t in range(stop):
-                    dst[t] = min(math.exp(expo[t]) * ratio[t], 1.0)
-            else:
-                finish_block(
-                    Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j0, expo, ratio, vals, work, floor
-                )
-                for t in range(stop):
-                    dst[t] = vals[t]
+            block_d1(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor)
+        exp_times(expo, ratio, orow, start, ny)
+        for s in range(SPy.shape[0]):
+            j = SPy[s]
+            if j >= start:
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
 
 
 @numba.njit(**_NJIT)
-def diag_d1(H, M, n, det_out, floor):
-    """det Sigma~_j for all sets j < n via the pair path applied to (j, j) (d = 1)."""
+def diag_d1(H, M, n, det_out, pinv_out, floor):
+    """det Sigma~_j and the pair path's 1 / det S of (j, j), for all sets j < n (d = 1)."""
     for j0 in range(0, n, BLOCK):
         y0 = H[0, j0 : j0 + BLOCK]
         z0 = M[0, j0 : j0 + BLOCK]
@@ -106,17 +102,20 @@ def diag_d1(H, M, n, det_out, floor):
             a0_0 = y0[t] + y0[t]
             b0 = z0[t] - z0[t]
             det_ = 1.0
+            pinv = 1.0
             q_ = 0.0
             a0_0 = max(a0_0, floor)
             iv = 1.0 / a0_0
             det_ *= a0_0
+            pinv *= iv
             q_ += b0 * b0 * iv
             det_out[j0 + t] = det_
+            pinv_out[j0 + t] = pinv
 
 
 @numba.njit(**_NJIT)
-def block_d2(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
-    """Pairs (i, j0 + t), t < BLOCK (d = 2): det S, -dmu^T S^-1 dmu / 8, sqrt(R_i R_j / det S)."""
+def block_d2(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor):
+    """Pairs (i, j), j0 <= j < j0 + BLOCK (d = 2): expo[j] = -q / 8, ratio[j] = G_i G_j / sqrt(det S)."""
     hx0 = Hx[0, i]
     hx1 = Hx[1, i]
     hx2 = Hx[2, i]
@@ -127,48 +126,49 @@ def block_d2(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
     y2 = Hy[2, j0 : j0 + BLOCK]
     z0 = My[0, j0 : j0 + BLOCK]
     z1 = My[1, j0 : j0 + BLOCK]
-    ri = Rx[i]
-    ry = Ry[j0 : j0 + BLOCK]
+    gi = Gx[i]
+    gy = Gy[j0 : j0 + BLOCK]
+    ex = expo[j0 : j0 + BLOCK]
+    ra = ratio[j0 : j0 + BLOCK]
     for t in range(BLOCK):
         a0_0 = hx0 + y0[t]
         a1_0 = hx1 + y1[t]
         a1_1 = hx2 + y2[t]
         b0 = mx0 - z0[t]
         b1 = mx1 - z1[t]
-        det_ = 1.0
+        pinv = 1.0
         q_ = 0.0
         a0_0 = max(a0_0, floor)
         iv = 1.0 / a0_0
-        det_ *= a0_0
+        pinv *= iv
         q_ += b0 * b0 * iv
         l1 = a1_0 * iv
         b1 -= l1 * b0
         a1_1 -= l1 * a1_0
         a1_1 = max(a1_1, floor)
         iv = 1.0 / a1_1
-        det_ *= a1_1
+        pinv *= iv
         q_ += b1 * b1 * iv
-        det[t] = det_
-        expo[t] = -0.125 * q_
-        ratio[t] = math.sqrt(ri * ry[t]) / math.sqrt(det_)
+        ex[t] = -0.125 * q_
+        ra[t] = (gi * gy[t]) * math.sqrt(pinv)
 
 
 @numba.njit(**_NJIT)
 def rows_d2(
     Hx,
     Mx,
-    Rx,
+    Gx,
     LRx,
     Ex,
     Bx,
-    Cx,
+    SPx,
     Hy,
     My,
-    Ry,
+    Gy,
     LRy,
     Ey,
     By,
-    Cy,
+    SPy,
     ny,
     r0,
     r1,
@@ -179,34 +179,29 @@ def rows_d2(
 ):
     """Fill out[i - row_offset, j] for r0 <= i < r1 and all j (j >= i when symmetric)."""
     d = Mx.shape[0]
-    det = np.empty(BLOCK)
-    expo = np.empty(BLOCK)
-    ratio = np.empty(BLOCK)
-    vals = np.empty(BLOCK)
+    expo = np.empty(Hy.shape[1])
+    ratio = np.empty(Hy.shape[1])
     work = np.empty((d * (d + 1)) // 2 + 2 * d)
     for i in range(r0, r1):
         start = i if symmetric else 0
         orow = out[i - row_offset]
-        row_special = Ex[i] | Bx[i]
+        if Ex[i] | Bx[i]:
+            # An empty or extreme row set: every pair takes the special path.
+            for j in range(start, ny):
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
+            continue
         for j0 in range(start, ny, BLOCK):
-            block_d2(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor)
-            stop = min(BLOCK, ny - j0)
-            dst = orow[j0 : j0 + stop]
-            if row_special == 0 and Cy[j0 + BLOCK] == Cy[j0]:
-                # No empty set and no extreme scale among these pairs.
-                for t in range(stop):
-                    dst[t] = min(math.exp(expo[t]) * ratio[t], 1.0)
-            else:
-                finish_block(
-                    Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j0, expo, ratio, vals, work, floor
-                )
-                for t in range(stop):
-                    dst[t] = vals[t]
+            block_d2(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor)
+        exp_times(expo, ratio, orow, start, ny)
+        for s in range(SPy.shape[0]):
+            j = SPy[s]
+            if j >= start:
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
 
 
 @numba.njit(**_NJIT)
-def diag_d2(H, M, n, det_out, floor):
-    """det Sigma~_j for all sets j < n via the pair path applied to (j, j) (d = 2)."""
+def diag_d2(H, M, n, det_out, pinv_out, floor):
+    """det Sigma~_j and the pair path's 1 / det S of (j, j), for all sets j < n (d = 2)."""
     for j0 in range(0, n, BLOCK):
         y0 = H[0, j0 : j0 + BLOCK]
         y1 = H[1, j0 : j0 + BLOCK]
@@ -220,10 +215,12 @@ def diag_d2(H, M, n, det_out, floor):
             b0 = z0[t] - z0[t]
             b1 = z1[t] - z1[t]
             det_ = 1.0
+            pinv = 1.0
             q_ = 0.0
             a0_0 = max(a0_0, floor)
             iv = 1.0 / a0_0
             det_ *= a0_0
+            pinv *= iv
             q_ += b0 * b0 * iv
             l1 = a1_0 * iv
             b1 -= l1 * b0
@@ -231,13 +228,15 @@ def diag_d2(H, M, n, det_out, floor):
             a1_1 = max(a1_1, floor)
             iv = 1.0 / a1_1
             det_ *= a1_1
+            pinv *= iv
             q_ += b1 * b1 * iv
             det_out[j0 + t] = det_
+            pinv_out[j0 + t] = pinv
 
 
 @numba.njit(**_NJIT)
-def block_d3(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
-    """Pairs (i, j0 + t), t < BLOCK (d = 3): det S, -dmu^T S^-1 dmu / 8, sqrt(R_i R_j / det S)."""
+def block_d3(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor):
+    """Pairs (i, j), j0 <= j < j0 + BLOCK (d = 3): expo[j] = -q / 8, ratio[j] = G_i G_j / sqrt(det S)."""
     hx0 = Hx[0, i]
     hx1 = Hx[1, i]
     hx2 = Hx[2, i]
@@ -256,8 +255,10 @@ def block_d3(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
     z0 = My[0, j0 : j0 + BLOCK]
     z1 = My[1, j0 : j0 + BLOCK]
     z2 = My[2, j0 : j0 + BLOCK]
-    ri = Rx[i]
-    ry = Ry[j0 : j0 + BLOCK]
+    gi = Gx[i]
+    gy = Gy[j0 : j0 + BLOCK]
+    ex = expo[j0 : j0 + BLOCK]
+    ra = ratio[j0 : j0 + BLOCK]
     for t in range(BLOCK):
         a0_0 = hx0 + y0[t]
         a1_0 = hx1 + y1[t]
@@ -268,11 +269,11 @@ def block_d3(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         b0 = mx0 - z0[t]
         b1 = mx1 - z1[t]
         b2 = mx2 - z2[t]
-        det_ = 1.0
+        pinv = 1.0
         q_ = 0.0
         a0_0 = max(a0_0, floor)
         iv = 1.0 / a0_0
-        det_ *= a0_0
+        pinv *= iv
         q_ += b0 * b0 * iv
         l1 = a1_0 * iv
         b1 -= l1 * b0
@@ -283,36 +284,35 @@ def block_d3(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a2_2 -= l2 * a2_0
         a1_1 = max(a1_1, floor)
         iv = 1.0 / a1_1
-        det_ *= a1_1
+        pinv *= iv
         q_ += b1 * b1 * iv
         l2 = a2_1 * iv
         b2 -= l2 * b1
         a2_2 -= l2 * a2_1
         a2_2 = max(a2_2, floor)
         iv = 1.0 / a2_2
-        det_ *= a2_2
+        pinv *= iv
         q_ += b2 * b2 * iv
-        det[t] = det_
-        expo[t] = -0.125 * q_
-        ratio[t] = math.sqrt(ri * ry[t]) / math.sqrt(det_)
+        ex[t] = -0.125 * q_
+        ra[t] = (gi * gy[t]) * math.sqrt(pinv)
 
 
 @numba.njit(**_NJIT)
 def rows_d3(
     Hx,
     Mx,
-    Rx,
+    Gx,
     LRx,
     Ex,
     Bx,
-    Cx,
+    SPx,
     Hy,
     My,
-    Ry,
+    Gy,
     LRy,
     Ey,
     By,
-    Cy,
+    SPy,
     ny,
     r0,
     r1,
@@ -323,34 +323,29 @@ def rows_d3(
 ):
     """Fill out[i - row_offset, j] for r0 <= i < r1 and all j (j >= i when symmetric)."""
     d = Mx.shape[0]
-    det = np.empty(BLOCK)
-    expo = np.empty(BLOCK)
-    ratio = np.empty(BLOCK)
-    vals = np.empty(BLOCK)
+    expo = np.empty(Hy.shape[1])
+    ratio = np.empty(Hy.shape[1])
     work = np.empty((d * (d + 1)) // 2 + 2 * d)
     for i in range(r0, r1):
         start = i if symmetric else 0
         orow = out[i - row_offset]
-        row_special = Ex[i] | Bx[i]
+        if Ex[i] | Bx[i]:
+            # An empty or extreme row set: every pair takes the special path.
+            for j in range(start, ny):
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
+            continue
         for j0 in range(start, ny, BLOCK):
-            block_d3(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor)
-            stop = min(BLOCK, ny - j0)
-            dst = orow[j0 : j0 + stop]
-            if row_special == 0 and Cy[j0 + BLOCK] == Cy[j0]:
-                # No empty set and no extreme scale among these pairs.
-                for t in range(stop):
-                    dst[t] = min(math.exp(expo[t]) * ratio[t], 1.0)
-            else:
-                finish_block(
-                    Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j0, expo, ratio, vals, work, floor
-                )
-                for t in range(stop):
-                    dst[t] = vals[t]
+            block_d3(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor)
+        exp_times(expo, ratio, orow, start, ny)
+        for s in range(SPy.shape[0]):
+            j = SPy[s]
+            if j >= start:
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
 
 
 @numba.njit(**_NJIT)
-def diag_d3(H, M, n, det_out, floor):
-    """det Sigma~_j for all sets j < n via the pair path applied to (j, j) (d = 3)."""
+def diag_d3(H, M, n, det_out, pinv_out, floor):
+    """det Sigma~_j and the pair path's 1 / det S of (j, j), for all sets j < n (d = 3)."""
     for j0 in range(0, n, BLOCK):
         y0 = H[0, j0 : j0 + BLOCK]
         y1 = H[1, j0 : j0 + BLOCK]
@@ -372,10 +367,12 @@ def diag_d3(H, M, n, det_out, floor):
             b1 = z1[t] - z1[t]
             b2 = z2[t] - z2[t]
             det_ = 1.0
+            pinv = 1.0
             q_ = 0.0
             a0_0 = max(a0_0, floor)
             iv = 1.0 / a0_0
             det_ *= a0_0
+            pinv *= iv
             q_ += b0 * b0 * iv
             l1 = a1_0 * iv
             b1 -= l1 * b0
@@ -387,6 +384,7 @@ def diag_d3(H, M, n, det_out, floor):
             a1_1 = max(a1_1, floor)
             iv = 1.0 / a1_1
             det_ *= a1_1
+            pinv *= iv
             q_ += b1 * b1 * iv
             l2 = a2_1 * iv
             b2 -= l2 * b1
@@ -394,13 +392,15 @@ def diag_d3(H, M, n, det_out, floor):
             a2_2 = max(a2_2, floor)
             iv = 1.0 / a2_2
             det_ *= a2_2
+            pinv *= iv
             q_ += b2 * b2 * iv
             det_out[j0 + t] = det_
+            pinv_out[j0 + t] = pinv
 
 
 @numba.njit(**_NJIT)
-def block_d4(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
-    """Pairs (i, j0 + t), t < BLOCK (d = 4): det S, -dmu^T S^-1 dmu / 8, sqrt(R_i R_j / det S)."""
+def block_d4(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor):
+    """Pairs (i, j), j0 <= j < j0 + BLOCK (d = 4): expo[j] = -q / 8, ratio[j] = G_i G_j / sqrt(det S)."""
     hx0 = Hx[0, i]
     hx1 = Hx[1, i]
     hx2 = Hx[2, i]
@@ -429,8 +429,10 @@ def block_d4(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
     z1 = My[1, j0 : j0 + BLOCK]
     z2 = My[2, j0 : j0 + BLOCK]
     z3 = My[3, j0 : j0 + BLOCK]
-    ri = Rx[i]
-    ry = Ry[j0 : j0 + BLOCK]
+    gi = Gx[i]
+    gy = Gy[j0 : j0 + BLOCK]
+    ex = expo[j0 : j0 + BLOCK]
+    ra = ratio[j0 : j0 + BLOCK]
     for t in range(BLOCK):
         a0_0 = hx0 + y0[t]
         a1_0 = hx1 + y1[t]
@@ -446,11 +448,11 @@ def block_d4(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         b1 = mx1 - z1[t]
         b2 = mx2 - z2[t]
         b3 = mx3 - z3[t]
-        det_ = 1.0
+        pinv = 1.0
         q_ = 0.0
         a0_0 = max(a0_0, floor)
         iv = 1.0 / a0_0
-        det_ *= a0_0
+        pinv *= iv
         q_ += b0 * b0 * iv
         l1 = a1_0 * iv
         b1 -= l1 * b0
@@ -466,7 +468,7 @@ def block_d4(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a3_3 -= l3 * a3_0
         a1_1 = max(a1_1, floor)
         iv = 1.0 / a1_1
-        det_ *= a1_1
+        pinv *= iv
         q_ += b1 * b1 * iv
         l2 = a2_1 * iv
         b2 -= l2 * b1
@@ -477,36 +479,35 @@ def block_d4(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a3_3 -= l3 * a3_1
         a2_2 = max(a2_2, floor)
         iv = 1.0 / a2_2
-        det_ *= a2_2
+        pinv *= iv
         q_ += b2 * b2 * iv
         l3 = a3_2 * iv
         b3 -= l3 * b2
         a3_3 -= l3 * a3_2
         a3_3 = max(a3_3, floor)
         iv = 1.0 / a3_3
-        det_ *= a3_3
+        pinv *= iv
         q_ += b3 * b3 * iv
-        det[t] = det_
-        expo[t] = -0.125 * q_
-        ratio[t] = math.sqrt(ri * ry[t]) / math.sqrt(det_)
+        ex[t] = -0.125 * q_
+        ra[t] = (gi * gy[t]) * math.sqrt(pinv)
 
 
 @numba.njit(**_NJIT)
 def rows_d4(
     Hx,
     Mx,
-    Rx,
+    Gx,
     LRx,
     Ex,
     Bx,
-    Cx,
+    SPx,
     Hy,
     My,
-    Ry,
+    Gy,
     LRy,
     Ey,
     By,
-    Cy,
+    SPy,
     ny,
     r0,
     r1,
@@ -517,34 +518,29 @@ def rows_d4(
 ):
     """Fill out[i - row_offset, j] for r0 <= i < r1 and all j (j >= i when symmetric)."""
     d = Mx.shape[0]
-    det = np.empty(BLOCK)
-    expo = np.empty(BLOCK)
-    ratio = np.empty(BLOCK)
-    vals = np.empty(BLOCK)
+    expo = np.empty(Hy.shape[1])
+    ratio = np.empty(Hy.shape[1])
     work = np.empty((d * (d + 1)) // 2 + 2 * d)
     for i in range(r0, r1):
         start = i if symmetric else 0
         orow = out[i - row_offset]
-        row_special = Ex[i] | Bx[i]
+        if Ex[i] | Bx[i]:
+            # An empty or extreme row set: every pair takes the special path.
+            for j in range(start, ny):
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
+            continue
         for j0 in range(start, ny, BLOCK):
-            block_d4(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor)
-            stop = min(BLOCK, ny - j0)
-            dst = orow[j0 : j0 + stop]
-            if row_special == 0 and Cy[j0 + BLOCK] == Cy[j0]:
-                # No empty set and no extreme scale among these pairs.
-                for t in range(stop):
-                    dst[t] = min(math.exp(expo[t]) * ratio[t], 1.0)
-            else:
-                finish_block(
-                    Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j0, expo, ratio, vals, work, floor
-                )
-                for t in range(stop):
-                    dst[t] = vals[t]
+            block_d4(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor)
+        exp_times(expo, ratio, orow, start, ny)
+        for s in range(SPy.shape[0]):
+            j = SPy[s]
+            if j >= start:
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
 
 
 @numba.njit(**_NJIT)
-def diag_d4(H, M, n, det_out, floor):
-    """det Sigma~_j for all sets j < n via the pair path applied to (j, j) (d = 4)."""
+def diag_d4(H, M, n, det_out, pinv_out, floor):
+    """det Sigma~_j and the pair path's 1 / det S of (j, j), for all sets j < n (d = 4)."""
     for j0 in range(0, n, BLOCK):
         y0 = H[0, j0 : j0 + BLOCK]
         y1 = H[1, j0 : j0 + BLOCK]
@@ -576,10 +572,12 @@ def diag_d4(H, M, n, det_out, floor):
             b2 = z2[t] - z2[t]
             b3 = z3[t] - z3[t]
             det_ = 1.0
+            pinv = 1.0
             q_ = 0.0
             a0_0 = max(a0_0, floor)
             iv = 1.0 / a0_0
             det_ *= a0_0
+            pinv *= iv
             q_ += b0 * b0 * iv
             l1 = a1_0 * iv
             b1 -= l1 * b0
@@ -596,6 +594,7 @@ def diag_d4(H, M, n, det_out, floor):
             a1_1 = max(a1_1, floor)
             iv = 1.0 / a1_1
             det_ *= a1_1
+            pinv *= iv
             q_ += b1 * b1 * iv
             l2 = a2_1 * iv
             b2 -= l2 * b1
@@ -607,6 +606,7 @@ def diag_d4(H, M, n, det_out, floor):
             a2_2 = max(a2_2, floor)
             iv = 1.0 / a2_2
             det_ *= a2_2
+            pinv *= iv
             q_ += b2 * b2 * iv
             l3 = a3_2 * iv
             b3 -= l3 * b2
@@ -614,13 +614,15 @@ def diag_d4(H, M, n, det_out, floor):
             a3_3 = max(a3_3, floor)
             iv = 1.0 / a3_3
             det_ *= a3_3
+            pinv *= iv
             q_ += b3 * b3 * iv
             det_out[j0 + t] = det_
+            pinv_out[j0 + t] = pinv
 
 
 @numba.njit(**_NJIT)
-def block_d5(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
-    """Pairs (i, j0 + t), t < BLOCK (d = 5): det S, -dmu^T S^-1 dmu / 8, sqrt(R_i R_j / det S)."""
+def block_d5(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor):
+    """Pairs (i, j), j0 <= j < j0 + BLOCK (d = 5): expo[j] = -q / 8, ratio[j] = G_i G_j / sqrt(det S)."""
     hx0 = Hx[0, i]
     hx1 = Hx[1, i]
     hx2 = Hx[2, i]
@@ -661,8 +663,10 @@ def block_d5(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
     z2 = My[2, j0 : j0 + BLOCK]
     z3 = My[3, j0 : j0 + BLOCK]
     z4 = My[4, j0 : j0 + BLOCK]
-    ri = Rx[i]
-    ry = Ry[j0 : j0 + BLOCK]
+    gi = Gx[i]
+    gy = Gy[j0 : j0 + BLOCK]
+    ex = expo[j0 : j0 + BLOCK]
+    ra = ratio[j0 : j0 + BLOCK]
     for t in range(BLOCK):
         a0_0 = hx0 + y0[t]
         a1_0 = hx1 + y1[t]
@@ -684,11 +688,11 @@ def block_d5(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         b2 = mx2 - z2[t]
         b3 = mx3 - z3[t]
         b4 = mx4 - z4[t]
-        det_ = 1.0
+        pinv = 1.0
         q_ = 0.0
         a0_0 = max(a0_0, floor)
         iv = 1.0 / a0_0
-        det_ *= a0_0
+        pinv *= iv
         q_ += b0 * b0 * iv
         l1 = a1_0 * iv
         b1 -= l1 * b0
@@ -710,7 +714,7 @@ def block_d5(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a4_4 -= l4 * a4_0
         a1_1 = max(a1_1, floor)
         iv = 1.0 / a1_1
-        det_ *= a1_1
+        pinv *= iv
         q_ += b1 * b1 * iv
         l2 = a2_1 * iv
         b2 -= l2 * b1
@@ -726,7 +730,7 @@ def block_d5(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a4_4 -= l4 * a4_1
         a2_2 = max(a2_2, floor)
         iv = 1.0 / a2_2
-        det_ *= a2_2
+        pinv *= iv
         q_ += b2 * b2 * iv
         l3 = a3_2 * iv
         b3 -= l3 * b2
@@ -737,36 +741,35 @@ def block_d5(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a4_4 -= l4 * a4_2
         a3_3 = max(a3_3, floor)
         iv = 1.0 / a3_3
-        det_ *= a3_3
+        pinv *= iv
         q_ += b3 * b3 * iv
         l4 = a4_3 * iv
         b4 -= l4 * b3
         a4_4 -= l4 * a4_3
         a4_4 = max(a4_4, floor)
         iv = 1.0 / a4_4
-        det_ *= a4_4
+        pinv *= iv
         q_ += b4 * b4 * iv
-        det[t] = det_
-        expo[t] = -0.125 * q_
-        ratio[t] = math.sqrt(ri * ry[t]) / math.sqrt(det_)
+        ex[t] = -0.125 * q_
+        ra[t] = (gi * gy[t]) * math.sqrt(pinv)
 
 
 @numba.njit(**_NJIT)
 def rows_d5(
     Hx,
     Mx,
-    Rx,
+    Gx,
     LRx,
     Ex,
     Bx,
-    Cx,
+    SPx,
     Hy,
     My,
-    Ry,
+    Gy,
     LRy,
     Ey,
     By,
-    Cy,
+    SPy,
     ny,
     r0,
     r1,
@@ -777,34 +780,29 @@ def rows_d5(
 ):
     """Fill out[i - row_offset, j] for r0 <= i < r1 and all j (j >= i when symmetric)."""
     d = Mx.shape[0]
-    det = np.empty(BLOCK)
-    expo = np.empty(BLOCK)
-    ratio = np.empty(BLOCK)
-    vals = np.empty(BLOCK)
+    expo = np.empty(Hy.shape[1])
+    ratio = np.empty(Hy.shape[1])
     work = np.empty((d * (d + 1)) // 2 + 2 * d)
     for i in range(r0, r1):
         start = i if symmetric else 0
         orow = out[i - row_offset]
-        row_special = Ex[i] | Bx[i]
+        if Ex[i] | Bx[i]:
+            # An empty or extreme row set: every pair takes the special path.
+            for j in range(start, ny):
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
+            continue
         for j0 in range(start, ny, BLOCK):
-            block_d5(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor)
-            stop = min(BLOCK, ny - j0)
-            dst = orow[j0 : j0 + stop]
-            if row_special == 0 and Cy[j0 + BLOCK] == Cy[j0]:
-                # No empty set and no extreme scale among these pairs.
-                for t in range(stop):
-                    dst[t] = min(math.exp(expo[t]) * ratio[t], 1.0)
-            else:
-                finish_block(
-                    Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j0, expo, ratio, vals, work, floor
-                )
-                for t in range(stop):
-                    dst[t] = vals[t]
+            block_d5(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor)
+        exp_times(expo, ratio, orow, start, ny)
+        for s in range(SPy.shape[0]):
+            j = SPy[s]
+            if j >= start:
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
 
 
 @numba.njit(**_NJIT)
-def diag_d5(H, M, n, det_out, floor):
-    """det Sigma~_j for all sets j < n via the pair path applied to (j, j) (d = 5)."""
+def diag_d5(H, M, n, det_out, pinv_out, floor):
+    """det Sigma~_j and the pair path's 1 / det S of (j, j), for all sets j < n (d = 5)."""
     for j0 in range(0, n, BLOCK):
         y0 = H[0, j0 : j0 + BLOCK]
         y1 = H[1, j0 : j0 + BLOCK]
@@ -848,10 +846,12 @@ def diag_d5(H, M, n, det_out, floor):
             b3 = z3[t] - z3[t]
             b4 = z4[t] - z4[t]
             det_ = 1.0
+            pinv = 1.0
             q_ = 0.0
             a0_0 = max(a0_0, floor)
             iv = 1.0 / a0_0
             det_ *= a0_0
+            pinv *= iv
             q_ += b0 * b0 * iv
             l1 = a1_0 * iv
             b1 -= l1 * b0
@@ -874,6 +874,7 @@ def diag_d5(H, M, n, det_out, floor):
             a1_1 = max(a1_1, floor)
             iv = 1.0 / a1_1
             det_ *= a1_1
+            pinv *= iv
             q_ += b1 * b1 * iv
             l2 = a2_1 * iv
             b2 -= l2 * b1
@@ -890,6 +891,7 @@ def diag_d5(H, M, n, det_out, floor):
             a2_2 = max(a2_2, floor)
             iv = 1.0 / a2_2
             det_ *= a2_2
+            pinv *= iv
             q_ += b2 * b2 * iv
             l3 = a3_2 * iv
             b3 -= l3 * b2
@@ -901,6 +903,7 @@ def diag_d5(H, M, n, det_out, floor):
             a3_3 = max(a3_3, floor)
             iv = 1.0 / a3_3
             det_ *= a3_3
+            pinv *= iv
             q_ += b3 * b3 * iv
             l4 = a4_3 * iv
             b4 -= l4 * b3
@@ -908,13 +911,15 @@ def diag_d5(H, M, n, det_out, floor):
             a4_4 = max(a4_4, floor)
             iv = 1.0 / a4_4
             det_ *= a4_4
+            pinv *= iv
             q_ += b4 * b4 * iv
             det_out[j0 + t] = det_
+            pinv_out[j0 + t] = pinv
 
 
 @numba.njit(**_NJIT)
-def block_d6(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
-    """Pairs (i, j0 + t), t < BLOCK (d = 6): det S, -dmu^T S^-1 dmu / 8, sqrt(R_i R_j / det S)."""
+def block_d6(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor):
+    """Pairs (i, j), j0 <= j < j0 + BLOCK (d = 6): expo[j] = -q / 8, ratio[j] = G_i G_j / sqrt(det S)."""
     hx0 = Hx[0, i]
     hx1 = Hx[1, i]
     hx2 = Hx[2, i]
@@ -969,8 +974,10 @@ def block_d6(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
     z3 = My[3, j0 : j0 + BLOCK]
     z4 = My[4, j0 : j0 + BLOCK]
     z5 = My[5, j0 : j0 + BLOCK]
-    ri = Rx[i]
-    ry = Ry[j0 : j0 + BLOCK]
+    gi = Gx[i]
+    gy = Gy[j0 : j0 + BLOCK]
+    ex = expo[j0 : j0 + BLOCK]
+    ra = ratio[j0 : j0 + BLOCK]
     for t in range(BLOCK):
         a0_0 = hx0 + y0[t]
         a1_0 = hx1 + y1[t]
@@ -999,11 +1006,11 @@ def block_d6(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         b3 = mx3 - z3[t]
         b4 = mx4 - z4[t]
         b5 = mx5 - z5[t]
-        det_ = 1.0
+        pinv = 1.0
         q_ = 0.0
         a0_0 = max(a0_0, floor)
         iv = 1.0 / a0_0
-        det_ *= a0_0
+        pinv *= iv
         q_ += b0 * b0 * iv
         l1 = a1_0 * iv
         b1 -= l1 * b0
@@ -1032,7 +1039,7 @@ def block_d6(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a5_5 -= l5 * a5_0
         a1_1 = max(a1_1, floor)
         iv = 1.0 / a1_1
-        det_ *= a1_1
+        pinv *= iv
         q_ += b1 * b1 * iv
         l2 = a2_1 * iv
         b2 -= l2 * b1
@@ -1054,7 +1061,7 @@ def block_d6(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a5_5 -= l5 * a5_1
         a2_2 = max(a2_2, floor)
         iv = 1.0 / a2_2
-        det_ *= a2_2
+        pinv *= iv
         q_ += b2 * b2 * iv
         l3 = a3_2 * iv
         b3 -= l3 * b2
@@ -1070,7 +1077,7 @@ def block_d6(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a5_5 -= l5 * a5_2
         a3_3 = max(a3_3, floor)
         iv = 1.0 / a3_3
-        det_ *= a3_3
+        pinv *= iv
         q_ += b3 * b3 * iv
         l4 = a4_3 * iv
         b4 -= l4 * b3
@@ -1081,36 +1088,35 @@ def block_d6(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a5_5 -= l5 * a5_3
         a4_4 = max(a4_4, floor)
         iv = 1.0 / a4_4
-        det_ *= a4_4
+        pinv *= iv
         q_ += b4 * b4 * iv
         l5 = a5_4 * iv
         b5 -= l5 * b4
         a5_5 -= l5 * a5_4
         a5_5 = max(a5_5, floor)
         iv = 1.0 / a5_5
-        det_ *= a5_5
+        pinv *= iv
         q_ += b5 * b5 * iv
-        det[t] = det_
-        expo[t] = -0.125 * q_
-        ratio[t] = math.sqrt(ri * ry[t]) / math.sqrt(det_)
+        ex[t] = -0.125 * q_
+        ra[t] = (gi * gy[t]) * math.sqrt(pinv)
 
 
 @numba.njit(**_NJIT)
 def rows_d6(
     Hx,
     Mx,
-    Rx,
+    Gx,
     LRx,
     Ex,
     Bx,
-    Cx,
+    SPx,
     Hy,
     My,
-    Ry,
+    Gy,
     LRy,
     Ey,
     By,
-    Cy,
+    SPy,
     ny,
     r0,
     r1,
@@ -1121,34 +1127,29 @@ def rows_d6(
 ):
     """Fill out[i - row_offset, j] for r0 <= i < r1 and all j (j >= i when symmetric)."""
     d = Mx.shape[0]
-    det = np.empty(BLOCK)
-    expo = np.empty(BLOCK)
-    ratio = np.empty(BLOCK)
-    vals = np.empty(BLOCK)
+    expo = np.empty(Hy.shape[1])
+    ratio = np.empty(Hy.shape[1])
     work = np.empty((d * (d + 1)) // 2 + 2 * d)
     for i in range(r0, r1):
         start = i if symmetric else 0
         orow = out[i - row_offset]
-        row_special = Ex[i] | Bx[i]
+        if Ex[i] | Bx[i]:
+            # An empty or extreme row set: every pair takes the special path.
+            for j in range(start, ny):
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
+            continue
         for j0 in range(start, ny, BLOCK):
-            block_d6(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor)
-            stop = min(BLOCK, ny - j0)
-            dst = orow[j0 : j0 + stop]
-            if row_special == 0 and Cy[j0 + BLOCK] == Cy[j0]:
-                # No empty set and no extreme scale among these pairs.
-                for t in range(stop):
-                    dst[t] = min(math.exp(expo[t]) * ratio[t], 1.0)
-            else:
-                finish_block(
-                    Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j0, expo, ratio, vals, work, floor
-                )
-                for t in range(stop):
-                    dst[t] = vals[t]
+            block_d6(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor)
+        exp_times(expo, ratio, orow, start, ny)
+        for s in range(SPy.shape[0]):
+            j = SPy[s]
+            if j >= start:
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
 
 
 @numba.njit(**_NJIT)
-def diag_d6(H, M, n, det_out, floor):
-    """det Sigma~_j for all sets j < n via the pair path applied to (j, j) (d = 6)."""
+def diag_d6(H, M, n, det_out, pinv_out, floor):
+    """det Sigma~_j and the pair path's 1 / det S of (j, j), for all sets j < n (d = 6)."""
     for j0 in range(0, n, BLOCK):
         y0 = H[0, j0 : j0 + BLOCK]
         y1 = H[1, j0 : j0 + BLOCK]
@@ -1206,10 +1207,12 @@ def diag_d6(H, M, n, det_out, floor):
             b4 = z4[t] - z4[t]
             b5 = z5[t] - z5[t]
             det_ = 1.0
+            pinv = 1.0
             q_ = 0.0
             a0_0 = max(a0_0, floor)
             iv = 1.0 / a0_0
             det_ *= a0_0
+            pinv *= iv
             q_ += b0 * b0 * iv
             l1 = a1_0 * iv
             b1 -= l1 * b0
@@ -1239,6 +1242,7 @@ def diag_d6(H, M, n, det_out, floor):
             a1_1 = max(a1_1, floor)
             iv = 1.0 / a1_1
             det_ *= a1_1
+            pinv *= iv
             q_ += b1 * b1 * iv
             l2 = a2_1 * iv
             b2 -= l2 * b1
@@ -1261,6 +1265,7 @@ def diag_d6(H, M, n, det_out, floor):
             a2_2 = max(a2_2, floor)
             iv = 1.0 / a2_2
             det_ *= a2_2
+            pinv *= iv
             q_ += b2 * b2 * iv
             l3 = a3_2 * iv
             b3 -= l3 * b2
@@ -1277,6 +1282,7 @@ def diag_d6(H, M, n, det_out, floor):
             a3_3 = max(a3_3, floor)
             iv = 1.0 / a3_3
             det_ *= a3_3
+            pinv *= iv
             q_ += b3 * b3 * iv
             l4 = a4_3 * iv
             b4 -= l4 * b3
@@ -1288,6 +1294,7 @@ def diag_d6(H, M, n, det_out, floor):
             a4_4 = max(a4_4, floor)
             iv = 1.0 / a4_4
             det_ *= a4_4
+            pinv *= iv
             q_ += b4 * b4 * iv
             l5 = a5_4 * iv
             b5 -= l5 * b4
@@ -1295,13 +1302,15 @@ def diag_d6(H, M, n, det_out, floor):
             a5_5 = max(a5_5, floor)
             iv = 1.0 / a5_5
             det_ *= a5_5
+            pinv *= iv
             q_ += b5 * b5 * iv
             det_out[j0 + t] = det_
+            pinv_out[j0 + t] = pinv
 
 
 @numba.njit(**_NJIT)
-def block_d7(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
-    """Pairs (i, j0 + t), t < BLOCK (d = 7): det S, -dmu^T S^-1 dmu / 8, sqrt(R_i R_j / det S)."""
+def block_d7(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor):
+    """Pairs (i, j), j0 <= j < j0 + BLOCK (d = 7): expo[j] = -q / 8, ratio[j] = G_i G_j / sqrt(det S)."""
     hx0 = Hx[0, i]
     hx1 = Hx[1, i]
     hx2 = Hx[2, i]
@@ -1372,8 +1381,10 @@ def block_d7(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
     z4 = My[4, j0 : j0 + BLOCK]
     z5 = My[5, j0 : j0 + BLOCK]
     z6 = My[6, j0 : j0 + BLOCK]
-    ri = Rx[i]
-    ry = Ry[j0 : j0 + BLOCK]
+    gi = Gx[i]
+    gy = Gy[j0 : j0 + BLOCK]
+    ex = expo[j0 : j0 + BLOCK]
+    ra = ratio[j0 : j0 + BLOCK]
     for t in range(BLOCK):
         a0_0 = hx0 + y0[t]
         a1_0 = hx1 + y1[t]
@@ -1410,11 +1421,11 @@ def block_d7(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         b4 = mx4 - z4[t]
         b5 = mx5 - z5[t]
         b6 = mx6 - z6[t]
-        det_ = 1.0
+        pinv = 1.0
         q_ = 0.0
         a0_0 = max(a0_0, floor)
         iv = 1.0 / a0_0
-        det_ *= a0_0
+        pinv *= iv
         q_ += b0 * b0 * iv
         l1 = a1_0 * iv
         b1 -= l1 * b0
@@ -1451,7 +1462,7 @@ def block_d7(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a6_6 -= l6 * a6_0
         a1_1 = max(a1_1, floor)
         iv = 1.0 / a1_1
-        det_ *= a1_1
+        pinv *= iv
         q_ += b1 * b1 * iv
         l2 = a2_1 * iv
         b2 -= l2 * b1
@@ -1480,7 +1491,7 @@ def block_d7(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a6_6 -= l6 * a6_1
         a2_2 = max(a2_2, floor)
         iv = 1.0 / a2_2
-        det_ *= a2_2
+        pinv *= iv
         q_ += b2 * b2 * iv
         l3 = a3_2 * iv
         b3 -= l3 * b2
@@ -1502,7 +1513,7 @@ def block_d7(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a6_6 -= l6 * a6_2
         a3_3 = max(a3_3, floor)
         iv = 1.0 / a3_3
-        det_ *= a3_3
+        pinv *= iv
         q_ += b3 * b3 * iv
         l4 = a4_3 * iv
         b4 -= l4 * b3
@@ -1518,7 +1529,7 @@ def block_d7(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a6_6 -= l6 * a6_3
         a4_4 = max(a4_4, floor)
         iv = 1.0 / a4_4
-        det_ *= a4_4
+        pinv *= iv
         q_ += b4 * b4 * iv
         l5 = a5_4 * iv
         b5 -= l5 * b4
@@ -1529,36 +1540,35 @@ def block_d7(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a6_6 -= l6 * a6_4
         a5_5 = max(a5_5, floor)
         iv = 1.0 / a5_5
-        det_ *= a5_5
+        pinv *= iv
         q_ += b5 * b5 * iv
         l6 = a6_5 * iv
         b6 -= l6 * b5
         a6_6 -= l6 * a6_5
         a6_6 = max(a6_6, floor)
         iv = 1.0 / a6_6
-        det_ *= a6_6
+        pinv *= iv
         q_ += b6 * b6 * iv
-        det[t] = det_
-        expo[t] = -0.125 * q_
-        ratio[t] = math.sqrt(ri * ry[t]) / math.sqrt(det_)
+        ex[t] = -0.125 * q_
+        ra[t] = (gi * gy[t]) * math.sqrt(pinv)
 
 
 @numba.njit(**_NJIT)
 def rows_d7(
     Hx,
     Mx,
-    Rx,
+    Gx,
     LRx,
     Ex,
     Bx,
-    Cx,
+    SPx,
     Hy,
     My,
-    Ry,
+    Gy,
     LRy,
     Ey,
     By,
-    Cy,
+    SPy,
     ny,
     r0,
     r1,
@@ -1569,34 +1579,29 @@ def rows_d7(
 ):
     """Fill out[i - row_offset, j] for r0 <= i < r1 and all j (j >= i when symmetric)."""
     d = Mx.shape[0]
-    det = np.empty(BLOCK)
-    expo = np.empty(BLOCK)
-    ratio = np.empty(BLOCK)
-    vals = np.empty(BLOCK)
+    expo = np.empty(Hy.shape[1])
+    ratio = np.empty(Hy.shape[1])
     work = np.empty((d * (d + 1)) // 2 + 2 * d)
     for i in range(r0, r1):
         start = i if symmetric else 0
         orow = out[i - row_offset]
-        row_special = Ex[i] | Bx[i]
+        if Ex[i] | Bx[i]:
+            # An empty or extreme row set: every pair takes the special path.
+            for j in range(start, ny):
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
+            continue
         for j0 in range(start, ny, BLOCK):
-            block_d7(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor)
-            stop = min(BLOCK, ny - j0)
-            dst = orow[j0 : j0 + stop]
-            if row_special == 0 and Cy[j0 + BLOCK] == Cy[j0]:
-                # No empty set and no extreme scale among these pairs.
-                for t in range(stop):
-                    dst[t] = min(math.exp(expo[t]) * ratio[t], 1.0)
-            else:
-                finish_block(
-                    Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j0, expo, ratio, vals, work, floor
-                )
-                for t in range(stop):
-                    dst[t] = vals[t]
+            block_d7(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor)
+        exp_times(expo, ratio, orow, start, ny)
+        for s in range(SPy.shape[0]):
+            j = SPy[s]
+            if j >= start:
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
 
 
 @numba.njit(**_NJIT)
-def diag_d7(H, M, n, det_out, floor):
-    """det Sigma~_j for all sets j < n via the pair path applied to (j, j) (d = 7)."""
+def diag_d7(H, M, n, det_out, pinv_out, floor):
+    """det Sigma~_j and the pair path's 1 / det S of (j, j), for all sets j < n (d = 7)."""
     for j0 in range(0, n, BLOCK):
         y0 = H[0, j0 : j0 + BLOCK]
         y1 = H[1, j0 : j0 + BLOCK]
@@ -1670,10 +1675,12 @@ def diag_d7(H, M, n, det_out, floor):
             b5 = z5[t] - z5[t]
             b6 = z6[t] - z6[t]
             det_ = 1.0
+            pinv = 1.0
             q_ = 0.0
             a0_0 = max(a0_0, floor)
             iv = 1.0 / a0_0
             det_ *= a0_0
+            pinv *= iv
             q_ += b0 * b0 * iv
             l1 = a1_0 * iv
             b1 -= l1 * b0
@@ -1711,6 +1718,7 @@ def diag_d7(H, M, n, det_out, floor):
             a1_1 = max(a1_1, floor)
             iv = 1.0 / a1_1
             det_ *= a1_1
+            pinv *= iv
             q_ += b1 * b1 * iv
             l2 = a2_1 * iv
             b2 -= l2 * b1
@@ -1740,6 +1748,7 @@ def diag_d7(H, M, n, det_out, floor):
             a2_2 = max(a2_2, floor)
             iv = 1.0 / a2_2
             det_ *= a2_2
+            pinv *= iv
             q_ += b2 * b2 * iv
             l3 = a3_2 * iv
             b3 -= l3 * b2
@@ -1762,6 +1771,7 @@ def diag_d7(H, M, n, det_out, floor):
             a3_3 = max(a3_3, floor)
             iv = 1.0 / a3_3
             det_ *= a3_3
+            pinv *= iv
             q_ += b3 * b3 * iv
             l4 = a4_3 * iv
             b4 -= l4 * b3
@@ -1778,6 +1788,7 @@ def diag_d7(H, M, n, det_out, floor):
             a4_4 = max(a4_4, floor)
             iv = 1.0 / a4_4
             det_ *= a4_4
+            pinv *= iv
             q_ += b4 * b4 * iv
             l5 = a5_4 * iv
             b5 -= l5 * b4
@@ -1789,6 +1800,7 @@ def diag_d7(H, M, n, det_out, floor):
             a5_5 = max(a5_5, floor)
             iv = 1.0 / a5_5
             det_ *= a5_5
+            pinv *= iv
             q_ += b5 * b5 * iv
             l6 = a6_5 * iv
             b6 -= l6 * b5
@@ -1796,13 +1808,15 @@ def diag_d7(H, M, n, det_out, floor):
             a6_6 = max(a6_6, floor)
             iv = 1.0 / a6_6
             det_ *= a6_6
+            pinv *= iv
             q_ += b6 * b6 * iv
             det_out[j0 + t] = det_
+            pinv_out[j0 + t] = pinv
 
 
 @numba.njit(**_NJIT)
-def block_d8(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
-    """Pairs (i, j0 + t), t < BLOCK (d = 8): det S, -dmu^T S^-1 dmu / 8, sqrt(R_i R_j / det S)."""
+def block_d8(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor):
+    """Pairs (i, j), j0 <= j < j0 + BLOCK (d = 8): expo[j] = -q / 8, ratio[j] = G_i G_j / sqrt(det S)."""
     hx0 = Hx[0, i]
     hx1 = Hx[1, i]
     hx2 = Hx[2, i]
@@ -1891,8 +1905,10 @@ def block_d8(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
     z5 = My[5, j0 : j0 + BLOCK]
     z6 = My[6, j0 : j0 + BLOCK]
     z7 = My[7, j0 : j0 + BLOCK]
-    ri = Rx[i]
-    ry = Ry[j0 : j0 + BLOCK]
+    gi = Gx[i]
+    gy = Gy[j0 : j0 + BLOCK]
+    ex = expo[j0 : j0 + BLOCK]
+    ra = ratio[j0 : j0 + BLOCK]
     for t in range(BLOCK):
         a0_0 = hx0 + y0[t]
         a1_0 = hx1 + y1[t]
@@ -1938,11 +1954,11 @@ def block_d8(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         b5 = mx5 - z5[t]
         b6 = mx6 - z6[t]
         b7 = mx7 - z7[t]
-        det_ = 1.0
+        pinv = 1.0
         q_ = 0.0
         a0_0 = max(a0_0, floor)
         iv = 1.0 / a0_0
-        det_ *= a0_0
+        pinv *= iv
         q_ += b0 * b0 * iv
         l1 = a1_0 * iv
         b1 -= l1 * b0
@@ -1988,7 +2004,7 @@ def block_d8(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a7_7 -= l7 * a7_0
         a1_1 = max(a1_1, floor)
         iv = 1.0 / a1_1
-        det_ *= a1_1
+        pinv *= iv
         q_ += b1 * b1 * iv
         l2 = a2_1 * iv
         b2 -= l2 * b1
@@ -2025,7 +2041,7 @@ def block_d8(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a7_7 -= l7 * a7_1
         a2_2 = max(a2_2, floor)
         iv = 1.0 / a2_2
-        det_ *= a2_2
+        pinv *= iv
         q_ += b2 * b2 * iv
         l3 = a3_2 * iv
         b3 -= l3 * b2
@@ -2054,7 +2070,7 @@ def block_d8(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a7_7 -= l7 * a7_2
         a3_3 = max(a3_3, floor)
         iv = 1.0 / a3_3
-        det_ *= a3_3
+        pinv *= iv
         q_ += b3 * b3 * iv
         l4 = a4_3 * iv
         b4 -= l4 * b3
@@ -2076,7 +2092,7 @@ def block_d8(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a7_7 -= l7 * a7_3
         a4_4 = max(a4_4, floor)
         iv = 1.0 / a4_4
-        det_ *= a4_4
+        pinv *= iv
         q_ += b4 * b4 * iv
         l5 = a5_4 * iv
         b5 -= l5 * b4
@@ -2092,7 +2108,7 @@ def block_d8(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a7_7 -= l7 * a7_4
         a5_5 = max(a5_5, floor)
         iv = 1.0 / a5_5
-        det_ *= a5_5
+        pinv *= iv
         q_ += b5 * b5 * iv
         l6 = a6_5 * iv
         b6 -= l6 * b5
@@ -2103,36 +2119,35 @@ def block_d8(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a7_7 -= l7 * a7_5
         a6_6 = max(a6_6, floor)
         iv = 1.0 / a6_6
-        det_ *= a6_6
+        pinv *= iv
         q_ += b6 * b6 * iv
         l7 = a7_6 * iv
         b7 -= l7 * b6
         a7_7 -= l7 * a7_6
         a7_7 = max(a7_7, floor)
         iv = 1.0 / a7_7
-        det_ *= a7_7
+        pinv *= iv
         q_ += b7 * b7 * iv
-        det[t] = det_
-        expo[t] = -0.125 * q_
-        ratio[t] = math.sqrt(ri * ry[t]) / math.sqrt(det_)
+        ex[t] = -0.125 * q_
+        ra[t] = (gi * gy[t]) * math.sqrt(pinv)
 
 
 @numba.njit(**_NJIT)
 def rows_d8(
     Hx,
     Mx,
-    Rx,
+    Gx,
     LRx,
     Ex,
     Bx,
-    Cx,
+    SPx,
     Hy,
     My,
-    Ry,
+    Gy,
     LRy,
     Ey,
     By,
-    Cy,
+    SPy,
     ny,
     r0,
     r1,
@@ -2143,34 +2158,29 @@ def rows_d8(
 ):
     """Fill out[i - row_offset, j] for r0 <= i < r1 and all j (j >= i when symmetric)."""
     d = Mx.shape[0]
-    det = np.empty(BLOCK)
-    expo = np.empty(BLOCK)
-    ratio = np.empty(BLOCK)
-    vals = np.empty(BLOCK)
+    expo = np.empty(Hy.shape[1])
+    ratio = np.empty(Hy.shape[1])
     work = np.empty((d * (d + 1)) // 2 + 2 * d)
     for i in range(r0, r1):
         start = i if symmetric else 0
         orow = out[i - row_offset]
-        row_special = Ex[i] | Bx[i]
+        if Ex[i] | Bx[i]:
+            # An empty or extreme row set: every pair takes the special path.
+            for j in range(start, ny):
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
+            continue
         for j0 in range(start, ny, BLOCK):
-            block_d8(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor)
-            stop = min(BLOCK, ny - j0)
-            dst = orow[j0 : j0 + stop]
-            if row_special == 0 and Cy[j0 + BLOCK] == Cy[j0]:
-                # No empty set and no extreme scale among these pairs.
-                for t in range(stop):
-                    dst[t] = min(math.exp(expo[t]) * ratio[t], 1.0)
-            else:
-                finish_block(
-                    Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j0, expo, ratio, vals, work, floor
-                )
-                for t in range(stop):
-                    dst[t] = vals[t]
+            block_d8(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor)
+        exp_times(expo, ratio, orow, start, ny)
+        for s in range(SPy.shape[0]):
+            j = SPy[s]
+            if j >= start:
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
 
 
 @numba.njit(**_NJIT)
-def diag_d8(H, M, n, det_out, floor):
-    """det Sigma~_j for all sets j < n via the pair path applied to (j, j) (d = 8)."""
+def diag_d8(H, M, n, det_out, pinv_out, floor):
+    """det Sigma~_j and the pair path's 1 / det S of (j, j), for all sets j < n (d = 8)."""
     for j0 in range(0, n, BLOCK):
         y0 = H[0, j0 : j0 + BLOCK]
         y1 = H[1, j0 : j0 + BLOCK]
@@ -2262,10 +2272,12 @@ def diag_d8(H, M, n, det_out, floor):
             b6 = z6[t] - z6[t]
             b7 = z7[t] - z7[t]
             det_ = 1.0
+            pinv = 1.0
             q_ = 0.0
             a0_0 = max(a0_0, floor)
             iv = 1.0 / a0_0
             det_ *= a0_0
+            pinv *= iv
             q_ += b0 * b0 * iv
             l1 = a1_0 * iv
             b1 -= l1 * b0
@@ -2312,6 +2324,7 @@ def diag_d8(H, M, n, det_out, floor):
             a1_1 = max(a1_1, floor)
             iv = 1.0 / a1_1
             det_ *= a1_1
+            pinv *= iv
             q_ += b1 * b1 * iv
             l2 = a2_1 * iv
             b2 -= l2 * b1
@@ -2349,6 +2362,7 @@ def diag_d8(H, M, n, det_out, floor):
             a2_2 = max(a2_2, floor)
             iv = 1.0 / a2_2
             det_ *= a2_2
+            pinv *= iv
             q_ += b2 * b2 * iv
             l3 = a3_2 * iv
             b3 -= l3 * b2
@@ -2378,6 +2392,7 @@ def diag_d8(H, M, n, det_out, floor):
             a3_3 = max(a3_3, floor)
             iv = 1.0 / a3_3
             det_ *= a3_3
+            pinv *= iv
             q_ += b3 * b3 * iv
             l4 = a4_3 * iv
             b4 -= l4 * b3
@@ -2400,6 +2415,7 @@ def diag_d8(H, M, n, det_out, floor):
             a4_4 = max(a4_4, floor)
             iv = 1.0 / a4_4
             det_ *= a4_4
+            pinv *= iv
             q_ += b4 * b4 * iv
             l5 = a5_4 * iv
             b5 -= l5 * b4
@@ -2416,6 +2432,7 @@ def diag_d8(H, M, n, det_out, floor):
             a5_5 = max(a5_5, floor)
             iv = 1.0 / a5_5
             det_ *= a5_5
+            pinv *= iv
             q_ += b5 * b5 * iv
             l6 = a6_5 * iv
             b6 -= l6 * b5
@@ -2427,6 +2444,7 @@ def diag_d8(H, M, n, det_out, floor):
             a6_6 = max(a6_6, floor)
             iv = 1.0 / a6_6
             det_ *= a6_6
+            pinv *= iv
             q_ += b6 * b6 * iv
             l7 = a7_6 * iv
             b7 -= l7 * b6
@@ -2434,13 +2452,15 @@ def diag_d8(H, M, n, det_out, floor):
             a7_7 = max(a7_7, floor)
             iv = 1.0 / a7_7
             det_ *= a7_7
+            pinv *= iv
             q_ += b7 * b7 * iv
             det_out[j0 + t] = det_
+            pinv_out[j0 + t] = pinv
 
 
 @numba.njit(**_NJIT)
-def block_d9(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
-    """Pairs (i, j0 + t), t < BLOCK (d = 9): det S, -dmu^T S^-1 dmu / 8, sqrt(R_i R_j / det S)."""
+def block_d9(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor):
+    """Pairs (i, j), j0 <= j < j0 + BLOCK (d = 9): expo[j] = -q / 8, ratio[j] = G_i G_j / sqrt(det S)."""
     hx0 = Hx[0, i]
     hx1 = Hx[1, i]
     hx2 = Hx[2, i]
@@ -2549,8 +2569,10 @@ def block_d9(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
     z6 = My[6, j0 : j0 + BLOCK]
     z7 = My[7, j0 : j0 + BLOCK]
     z8 = My[8, j0 : j0 + BLOCK]
-    ri = Rx[i]
-    ry = Ry[j0 : j0 + BLOCK]
+    gi = Gx[i]
+    gy = Gy[j0 : j0 + BLOCK]
+    ex = expo[j0 : j0 + BLOCK]
+    ra = ratio[j0 : j0 + BLOCK]
     for t in range(BLOCK):
         a0_0 = hx0 + y0[t]
         a1_0 = hx1 + y1[t]
@@ -2606,11 +2628,11 @@ def block_d9(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         b6 = mx6 - z6[t]
         b7 = mx7 - z7[t]
         b8 = mx8 - z8[t]
-        det_ = 1.0
+        pinv = 1.0
         q_ = 0.0
         a0_0 = max(a0_0, floor)
         iv = 1.0 / a0_0
-        det_ *= a0_0
+        pinv *= iv
         q_ += b0 * b0 * iv
         l1 = a1_0 * iv
         b1 -= l1 * b0
@@ -2666,7 +2688,7 @@ def block_d9(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a8_8 -= l8 * a8_0
         a1_1 = max(a1_1, floor)
         iv = 1.0 / a1_1
-        det_ *= a1_1
+        pinv *= iv
         q_ += b1 * b1 * iv
         l2 = a2_1 * iv
         b2 -= l2 * b1
@@ -2712,7 +2734,7 @@ def block_d9(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a8_8 -= l8 * a8_1
         a2_2 = max(a2_2, floor)
         iv = 1.0 / a2_2
-        det_ *= a2_2
+        pinv *= iv
         q_ += b2 * b2 * iv
         l3 = a3_2 * iv
         b3 -= l3 * b2
@@ -2749,7 +2771,7 @@ def block_d9(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a8_8 -= l8 * a8_2
         a3_3 = max(a3_3, floor)
         iv = 1.0 / a3_3
-        det_ *= a3_3
+        pinv *= iv
         q_ += b3 * b3 * iv
         l4 = a4_3 * iv
         b4 -= l4 * b3
@@ -2778,7 +2800,7 @@ def block_d9(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a8_8 -= l8 * a8_3
         a4_4 = max(a4_4, floor)
         iv = 1.0 / a4_4
-        det_ *= a4_4
+        pinv *= iv
         q_ += b4 * b4 * iv
         l5 = a5_4 * iv
         b5 -= l5 * b4
@@ -2800,7 +2822,7 @@ def block_d9(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a8_8 -= l8 * a8_4
         a5_5 = max(a5_5, floor)
         iv = 1.0 / a5_5
-        det_ *= a5_5
+        pinv *= iv
         q_ += b5 * b5 * iv
         l6 = a6_5 * iv
         b6 -= l6 * b5
@@ -2816,7 +2838,7 @@ def block_d9(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a8_8 -= l8 * a8_5
         a6_6 = max(a6_6, floor)
         iv = 1.0 / a6_6
-        det_ *= a6_6
+        pinv *= iv
         q_ += b6 * b6 * iv
         l7 = a7_6 * iv
         b7 -= l7 * b6
@@ -2827,36 +2849,35 @@ def block_d9(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor):
         a8_8 -= l8 * a8_6
         a7_7 = max(a7_7, floor)
         iv = 1.0 / a7_7
-        det_ *= a7_7
+        pinv *= iv
         q_ += b7 * b7 * iv
         l8 = a8_7 * iv
         b8 -= l8 * b7
         a8_8 -= l8 * a8_7
         a8_8 = max(a8_8, floor)
         iv = 1.0 / a8_8
-        det_ *= a8_8
+        pinv *= iv
         q_ += b8 * b8 * iv
-        det[t] = det_
-        expo[t] = -0.125 * q_
-        ratio[t] = math.sqrt(ri * ry[t]) / math.sqrt(det_)
+        ex[t] = -0.125 * q_
+        ra[t] = (gi * gy[t]) * math.sqrt(pinv)
 
 
 @numba.njit(**_NJIT)
 def rows_d9(
     Hx,
     Mx,
-    Rx,
+    Gx,
     LRx,
     Ex,
     Bx,
-    Cx,
+    SPx,
     Hy,
     My,
-    Ry,
+    Gy,
     LRy,
     Ey,
     By,
-    Cy,
+    SPy,
     ny,
     r0,
     r1,
@@ -2867,34 +2888,29 @@ def rows_d9(
 ):
     """Fill out[i - row_offset, j] for r0 <= i < r1 and all j (j >= i when symmetric)."""
     d = Mx.shape[0]
-    det = np.empty(BLOCK)
-    expo = np.empty(BLOCK)
-    ratio = np.empty(BLOCK)
-    vals = np.empty(BLOCK)
+    expo = np.empty(Hy.shape[1])
+    ratio = np.empty(Hy.shape[1])
     work = np.empty((d * (d + 1)) // 2 + 2 * d)
     for i in range(r0, r1):
         start = i if symmetric else 0
         orow = out[i - row_offset]
-        row_special = Ex[i] | Bx[i]
+        if Ex[i] | Bx[i]:
+            # An empty or extreme row set: every pair takes the special path.
+            for j in range(start, ny):
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
+            continue
         for j0 in range(start, ny, BLOCK):
-            block_d9(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor)
-            stop = min(BLOCK, ny - j0)
-            dst = orow[j0 : j0 + stop]
-            if row_special == 0 and Cy[j0 + BLOCK] == Cy[j0]:
-                # No empty set and no extreme scale among these pairs.
-                for t in range(stop):
-                    dst[t] = min(math.exp(expo[t]) * ratio[t], 1.0)
-            else:
-                finish_block(
-                    Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j0, expo, ratio, vals, work, floor
-                )
-                for t in range(stop):
-                    dst[t] = vals[t]
+            block_d9(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor)
+        exp_times(expo, ratio, orow, start, ny)
+        for s in range(SPy.shape[0]):
+            j = SPy[s]
+            if j >= start:
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
 
 
 @numba.njit(**_NJIT)
-def diag_d9(H, M, n, det_out, floor):
-    """det Sigma~_j for all sets j < n via the pair path applied to (j, j) (d = 9)."""
+def diag_d9(H, M, n, det_out, pinv_out, floor):
+    """det Sigma~_j and the pair path's 1 / det S of (j, j), for all sets j < n (d = 9)."""
     for j0 in range(0, n, BLOCK):
         y0 = H[0, j0 : j0 + BLOCK]
         y1 = H[1, j0 : j0 + BLOCK]
@@ -3006,10 +3022,12 @@ def diag_d9(H, M, n, det_out, floor):
             b7 = z7[t] - z7[t]
             b8 = z8[t] - z8[t]
             det_ = 1.0
+            pinv = 1.0
             q_ = 0.0
             a0_0 = max(a0_0, floor)
             iv = 1.0 / a0_0
             det_ *= a0_0
+            pinv *= iv
             q_ += b0 * b0 * iv
             l1 = a1_0 * iv
             b1 -= l1 * b0
@@ -3066,6 +3084,7 @@ def diag_d9(H, M, n, det_out, floor):
             a1_1 = max(a1_1, floor)
             iv = 1.0 / a1_1
             det_ *= a1_1
+            pinv *= iv
             q_ += b1 * b1 * iv
             l2 = a2_1 * iv
             b2 -= l2 * b1
@@ -3112,6 +3131,7 @@ def diag_d9(H, M, n, det_out, floor):
             a2_2 = max(a2_2, floor)
             iv = 1.0 / a2_2
             det_ *= a2_2
+            pinv *= iv
             q_ += b2 * b2 * iv
             l3 = a3_2 * iv
             b3 -= l3 * b2
@@ -3149,6 +3169,7 @@ def diag_d9(H, M, n, det_out, floor):
             a3_3 = max(a3_3, floor)
             iv = 1.0 / a3_3
             det_ *= a3_3
+            pinv *= iv
             q_ += b3 * b3 * iv
             l4 = a4_3 * iv
             b4 -= l4 * b3
@@ -3178,6 +3199,7 @@ def diag_d9(H, M, n, det_out, floor):
             a4_4 = max(a4_4, floor)
             iv = 1.0 / a4_4
             det_ *= a4_4
+            pinv *= iv
             q_ += b4 * b4 * iv
             l5 = a5_4 * iv
             b5 -= l5 * b4
@@ -3200,6 +3222,7 @@ def diag_d9(H, M, n, det_out, floor):
             a5_5 = max(a5_5, floor)
             iv = 1.0 / a5_5
             det_ *= a5_5
+            pinv *= iv
             q_ += b5 * b5 * iv
             l6 = a6_5 * iv
             b6 -= l6 * b5
@@ -3216,6 +3239,7 @@ def diag_d9(H, M, n, det_out, floor):
             a6_6 = max(a6_6, floor)
             iv = 1.0 / a6_6
             det_ *= a6_6
+            pinv *= iv
             q_ += b6 * b6 * iv
             l7 = a7_6 * iv
             b7 -= l7 * b6
@@ -3227,6 +3251,7 @@ def diag_d9(H, M, n, det_out, floor):
             a7_7 = max(a7_7, floor)
             iv = 1.0 / a7_7
             det_ *= a7_7
+            pinv *= iv
             q_ += b7 * b7 * iv
             l8 = a8_7 * iv
             b8 -= l8 * b7
@@ -3234,26 +3259,28 @@ def diag_d9(H, M, n, det_out, floor):
             a8_8 = max(a8_8, floor)
             iv = 1.0 / a8_8
             det_ *= a8_8
+            pinv *= iv
             q_ += b8 * b8 * iv
             det_out[j0 + t] = det_
+            pinv_out[j0 + t] = pinv
 
 
 @numba.njit(**_NJIT)
 def rows_generic(
     Hx,
     Mx,
-    Rx,
+    Gx,
     LRx,
     Ex,
     Bx,
-    Cx,
+    SPx,
     Hy,
     My,
-    Ry,
+    Gy,
     LRy,
     Ey,
     By,
-    Cy,
+    SPy,
     ny,
     r0,
     r1,
@@ -3264,41 +3291,36 @@ def rows_generic(
 ):
     """Fill out[i - row_offset, j] for r0 <= i < r1 and all j (j >= i when symmetric)."""
     d = Mx.shape[0]
-    det = np.empty(BLOCK)
-    expo = np.empty(BLOCK)
-    ratio = np.empty(BLOCK)
-    vals = np.empty(BLOCK)
+    expo = np.empty(Hy.shape[1])
+    ratio = np.empty(Hy.shape[1])
     work = np.empty((d * (d + 1)) // 2 + 2 * d)
     for i in range(r0, r1):
         start = i if symmetric else 0
         orow = out[i - row_offset]
-        row_special = Ex[i] | Bx[i]
+        if Ex[i] | Bx[i]:
+            # An empty or extreme row set: every pair takes the special path.
+            for j in range(start, ny):
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
+            continue
         for j0 in range(start, ny, BLOCK):
-            block_generic(Hx, Mx, Rx, i, Hy, My, Ry, j0, det, expo, ratio, floor)
-            stop = min(BLOCK, ny - j0)
-            dst = orow[j0 : j0 + stop]
-            if row_special == 0 and Cy[j0 + BLOCK] == Cy[j0]:
-                # No empty set and no extreme scale among these pairs.
-                for t in range(stop):
-                    dst[t] = min(math.exp(expo[t]) * ratio[t], 1.0)
-            else:
-                finish_block(
-                    Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j0, expo, ratio, vals, work, floor
-                )
-                for t in range(stop):
-                    dst[t] = vals[t]
+            block_generic(Hx, Mx, Gx, i, Hy, My, Gy, j0, expo, ratio, floor)
+        exp_times(expo, ratio, orow, start, ny)
+        for s in range(SPy.shape[0]):
+            j = SPy[s]
+            if j >= start:
+                orow[j] = special_value(Hx, Mx, LRx, Ex, Bx, i, Hy, My, LRy, Ey, By, j, work, floor)
 
 
 @numba.njit(**_NJIT)
-def diag_generic(H, M, n, det_out, floor):
-    """det Sigma~_i through the pair path applied to (i, i) (bitwise the pair values)."""
-    det = np.empty(BLOCK)
-    expo = np.empty(BLOCK)
-    ratio = np.empty(BLOCK)
-    ones = np.ones(H.shape[1])
+def diag_generic(H, M, n, det_out, pinv_out, floor):
+    """det Sigma~_i and 1 / det S of (i, i) through the pair path's factorisation."""
+    d = M.shape[0]
+    ntri = (d * (d + 1)) // 2
+    A = np.empty(ntri)
+    bb = np.empty(d)
+    lv = np.empty(d)
     for i in range(n):
-        block_generic(H, M, ones, i, H, M, ones, i, det, expo, ratio, floor)
-        det_out[i] = det[0]
+        det_out[i], pinv_out[i], _ = ldl_generic(H, M, i, H, M, i, A, bb, lv, floor)
 
 
 FUNCTIONS = {
