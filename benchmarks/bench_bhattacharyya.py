@@ -184,14 +184,21 @@ def bench_grid_search(n, n_jobs=1):
     from sklearn.svm import SVC
 
     class MeanSim(ClassifierMixin, BaseEstimator):
+        """Predicts the class of highest mean similarity (a classifier that costs ~nothing)."""
+
         def fit(self, K, y):
-            self.classes_ = np.unique(y)
-            self.masks_ = [y == c for c in self.classes_]
+            self.classes_, codes = np.unique(y, return_inverse=True)
+            weights = np.zeros((len(y), len(self.classes_)))
+            weights[np.arange(len(y)), codes] = 1.0
+            self.weights_ = weights / weights.sum(axis=0)
             return self
 
         def predict(self, K):
-            scores = np.stack([K[:, m].mean(axis=1) for m in self.masks_], axis=1)
-            return self.classes_[scores.argmax(axis=1)]
+            return self.classes_[(K @ self.weights_).argmax(axis=1)]
+
+        def score(self, K, y):
+            # Plain accuracy, without the target-type checks of sklearn.metrics.accuracy_score.
+            return float(np.mean(self.predict(K) == y))
 
     print(f"\n== GridSearchCV, 36 ISO settings x 5 folds, N = {n} ==")
     X = make_sets(n, seed=3)

@@ -105,7 +105,8 @@ class ContactSets:
                 f"({points.shape[0]}); got offsets[0]={offsets[0]}, offsets[-1]={offsets[-1]}."
             )
         _check_finite_rows(points, offsets, "points")
-        self.points = points
+        self._points = points
+        self._lazy = None
         self.offsets = offsets
         n = offsets.size - 1
         self.metadata = _check_metadata(metadata, n)
@@ -118,7 +119,8 @@ class ContactSets:
     @classmethod
     def _make(cls, points, offsets, metadata, source, indices, root, root_rows):
         obj = cls.__new__(cls)
-        obj.points = points
+        obj._points = points
+        obj._lazy = None
         obj.offsets = offsets
         obj.metadata = metadata
         obj.source = source
@@ -493,9 +495,37 @@ class ContactSets:
         return np.diff(self.offsets)
 
     @property
+    def points(self):
+        """Packed contacts, shape ``(n_contacts_total, n_features)``.
+
+        Views gather their contacts from the parent's array on first access: cross-validation
+        hands out many views whose kernel values come from a cached Gram matrix and which
+        never need their own copy of the contacts.
+        """
+        points = self._points
+        if points is None:
+            base, starts = self._lazy
+            counts = self.counts
+            gather = np.repeat(starts - self.offsets[:-1], counts) + np.arange(self.offsets[-1])
+            points = base[gather]
+            self._points, self._lazy = points, None
+        return points
+
+    @points.setter
+    def points(self, value):
+        self._points, self._lazy = value, None
+
+    def _base_and_starts(self):
+        """An array holding this object's contacts and where each set starts in it."""
+        if self._points is None:
+            return self._lazy
+        return self._points, self.offsets[:-1]
+
+    @property
     def n_features(self):
         """Number of features per contact ``d``."""
-        return self.points.shape[1]
+        points = self._points if self._points is not None else self._lazy[0]
+        return points.shape[1]
 
     @property
     def n_samples(self):
@@ -588,21 +618,23 @@ class ContactSets:
         counts = self.counts[rows]
         offsets = np.zeros(rows.size + 1, dtype=np.int64)
         np.cumsum(counts, out=offsets[1:])
-        starts = self.offsets[:-1][rows]
-        if rows.size and np.all(np.diff(rows) == 1):
-            # Contiguous selection: share memory with the parent.
-            points = self.points[starts[0] : starts[0] + offsets[-1]]
-        else:
-            gather = np.repeat(starts - offsets[:-1], counts) + np.arange(offsets[-1])
-            points = self.points[gather]
+        base, base_starts = self._base_and_starts()
+        starts = base_starts[rows]
         metadata = {k: v[rows] for k, v in self.metadata.items()}
         root_rows = rows if self._root_rows is None else self._root_rows[rows]
-        return ContactSets._make(
-            points, offsets, metadata, self.source, self.indices[rows], self.root, root_rows
+        view = ContactSets._make(
+            None, offsets, metadata, self.source, self.indices[rows], self.root, root_rows
         )
+        if rows.size and np.all(np.diff(rows) == 1) and self._points is not None:
+            # Contiguous selection: share memory with the parent.
+            view._points = base[starts[0] : starts[0] + offsets[-1]]
+        else:
+            view._lazy = (base, starts)
+        return view
 
     # ------------------------------------------------------------------ pickling
     def __getstate__(self):
+        self.points  # noqa: B018 -- gather a lazy view's contacts; never pickle its parent's
         state = self.__dict__.copy()
         # Drop anything cached on the instance (attributes starting with "_cache").
         for key in [k for k in state if k.startswith("_cache")]:

@@ -296,3 +296,24 @@ def test_save_load_methods_round_trip(tmp_path):
     _assert_same_sets(back.to_list(), cs.to_list())
     np.testing.assert_array_equal(back.metadata["origin"], meta["origin"])
     np.testing.assert_array_equal(back.metadata["kind"], meta["kind"])
+
+
+def test_lazy_views_gather_like_eager_copies_and_pickle_alone():
+    rng = np.random.default_rng(7)
+    sets = [rng.normal(size=(int(rng.integers(0, 6)), 4)) for _ in range(300)]
+    cs = ContactSets.from_list(sets)
+    rows = rng.permutation(300)[:120]
+    view = cs[rows]
+    # Views of a not yet gathered view, in every selection kind (contiguous, reversed, mask).
+    for key in [slice(10, 40), slice(None, None, -1), rows[:50] % 120, np.arange(120) % 3 == 0]:
+        child = view[key]
+        expected = [sets[i] for i in rows[np.arange(120)[key]]]
+        _assert_same_sets(child.to_list(), expected)
+        assert child.n_features == 4 and child.points.shape == (sum(map(len, expected)), 4)
+    _assert_same_sets(view.to_list(), [sets[i] for i in rows])
+    # Pickles carry the gathered contacts, not a deferred reference into the parent's array.
+    small = cs[rows[:5]]
+    assert small._points is None  # deferred until needed
+    loaded = pickle.loads(pickle.dumps(small))
+    assert loaded._lazy is None
+    _assert_same_sets(loaded.to_list(), [sets[i] for i in rows[:5]])
