@@ -114,7 +114,7 @@ class BhattacharyyaKernel(_SetKernelBase):
     ``d x d`` matrix in a space whitened by ``(Sigma0 + reg_covar I)^(-1/2)`` (the kernel is
     invariant under a common linear map), vectorised across pairs, upper triangle only,
     threads for large matrices. Precision: about ``1e-15`` against exact arithmetic for
-    well-scaled data; when the contacts of a set spread over more than ~1e6 times
+    well-scaled data (values below ``exp(-708)``, about ``3e-308``, are returned as 0); when the contacts of a set spread over more than ~1e6 times
     ``sqrt(Sigma0 + reg_covar)`` in some dimension, ``C_i + Sigma0`` is no longer resolved
     in float64 and values between different sets lose accuracy (they stay finite and in
     ``[0, 1]``, and identical sets still give exactly 1). Choose ``reg_covar`` on the scale
