@@ -12,7 +12,10 @@ For random contact sets (d = 6, 3..30 contacts each) it times, per unique pair
 and checks that all agree. It prints the paper's Matlab timings (64 and 128 samples) beside
 the engine's end-to-end times, the peak memory of a Gram computation relative to its output,
 and the cost of a 36-setting x 5-fold ``GridSearchCV`` on N = 1000 relative to computing the
-36 full Gram matrices once.
+36 full Gram matrices once. The search is timed with a classifier whose fit, predict and
+score cost next to nothing (the class of highest mean similarity, plain accuracy), so that
+the ratio shows what the kernel (cached Gram matrices, sliced per fold) and GridSearchCV's
+own bookkeeping add; ``SVC(kernel="precomputed")`` shows a real classifier's share.
 
 Usage::
 
