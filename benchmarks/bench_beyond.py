@@ -1,15 +1,31 @@
 """Beyond the paper: composed kernels on blind grasps, learned vs grid-searched ARD on stacking.
 
-Part 1 (``make_grasping``, palm-frame contacts, d = 6): the paper's resampled learning-curve
-protocol (:func:`skcontact.model_selection.contact_learning_curve`, nested grid search per
-drawn training set) at 30, 100 and 300 training grasps, comparing
+Part 1 (``make_grasping``, 1000 grasps, palm-frame contacts, d = 6): the paper's resampled
+learning-curve protocol (:func:`skcontact.model_selection.contact_learning_curve`: 5-fold outer
+CV, 25 training sets drawn with replacement per fold and size, a 3-fold inner grid search on
+every drawn set) at 30, 100 and 300 training grasps, comparing
 
-* ``Bhat``: the Bhattacharyya kernel alone (ISO grid) with kernel logistic regression;
-* ``Bhat x Count``: the Bhattacharyya kernel times ``ContactCountKernel`` (ISO grid x gamma);
+* ``Bhat``: the Bhattacharyya kernel alone with kernel logistic regression; grid sigma_p in
+  {1, 2.5, 5, 10} cm x sigma_n in {0.1, 0.25, 0.5, 1} x C in {10, 100, 1000} (48 settings);
+* ``Bhat x Count``: the Bhattacharyya kernel times ``ContactCountKernel`` (an RBF on
+  log(1 + n)); sigma_p in {2.5, 10} cm x sigma_n in {0.1, 0.5} x gamma in {0.5, 2, 8} x C
+  (36 settings);
 * ``Bhat x Moments``: the Bhattacharyya kernel times ``ContactMomentsKernel`` (an RBF on the
-  standardised count, mean and covariance of each set; ISO grid x gamma);
+  standardised count, mean and covariance of each set, gamma per feature); sigma_p in
+  {2.5, 10} cm x sigma_n in {0.1, 0.5} x gamma in {0.3, 1, 3} x C (36 settings);
 * ``SVM summary``: the simple baseline -- an RBF SVM on summary features of each set
-  (contact count, mean, upper triangle of the covariance; standardised), grid over C, gamma.
+  (contact count, mean, upper triangle of the covariance; standardised), C in {0.3, ..., 100}
+  x gamma in {0.003, ..., 0.3} (30 settings);
+* ``SVM wide grid``: the same baseline with a wider, denser grid, C in {0.1, ..., 1000} x
+  gamma in {0.001, ..., 1} (63 settings), to check that the baseline is not grid-limited.
+
+All sigma values are points of the paper's grid (Section 3.1.2). The products use a 2 x 2
+sigma subset so that their searches stay about as large as the baseline's: on 30-300 drawn
+grasps a 3-fold search over more settings mostly adds selection noise. Paired differences to
+``SVM summary`` are over the same test grasps and the same drawn training sets; their
+standard errors are over test grasps only and do not include the variability of the outer
+split and of the draws, which is of the same order (rerunning with other seeds moves the
+differences by up to about 1-2 points at 5 resamples).
 
 Part 2 (``make_stacking``, contacts in the gravity-aligned interaction frame): the ARD
 structure with its hyperparameters grid-searched (the paper's 2**6 = 64 settings) versus
@@ -18,12 +34,13 @@ learned by maximising the Laplace log-marginal likelihood
 reference: accuracy and wall time of the whole protocol.
 
 Timings are wall-clock on a shared, loaded machine; the protocol is identical for all methods
-of one part (same folds, same drawn training sets).
+of one part (same folds, same drawn training sets, same inner folds).
 
 Run::
 
-    python benchmarks/bench_beyond.py            # the numbers quoted in the report
-    python benchmarks/bench_beyond.py --quick    # a smoke run in about a minute
+    python benchmarks/bench_beyond.py --part grasping   # part 1, about 15 minutes
+    python benchmarks/bench_beyond.py --part stacking   # part 2 (5 resamples)
+    python benchmarks/bench_beyond.py --quick           # a smoke run of both parts
 """
 
 import argparse
@@ -114,7 +131,13 @@ def _selected(res, key):
     return ", ".join(f"{u:g}:{c}" for u, c in zip(uniq, counts))
 
 
+def _with_resamples(args, default):
+    """``args`` with ``resamples`` set to ``default`` unless given on the command line."""
+    return argparse.Namespace(**{**vars(args), "resamples": args.resamples or default})
+
+
 def grasping(args):
+    args = _with_resamples(args, 25)
     sizes = [30, 100] if args.quick else [30, 100, 300]
     n = 400 if args.quick else args.n_grasps
     data = make_grasping(n, random_state=args.seed)
@@ -123,10 +146,23 @@ def grasping(args):
         f"make_grasping(n_samples={n}, random_state={args.seed}): {np.mean(y):.1%} successes, "
         f"contacts per grasp {np.median(X.counts):g} (median)"
     )
-    sp, sn = [0.01, 0.025, 0.05], [0.25, 0.5, 1.0]
-    Cs = [1.0, 10.0, 100.0, 1000.0]
-    gammas = [0.5, 2.0, 8.0]
+    # Bhattacharyya sigmas: values of the paper's grid (Section 3.1.2: sigma_p 0.5-15 cm,
+    # sigma_n 0.05-1.5). The plain kernel gets a 4 x 4 subset; in the products, where the
+    # second factor adds its own gamma, a 2 x 2 subset spanning the same range keeps the
+    # inner search about as large as the baseline's (36 vs 30 settings): every extra setting
+    # is another chance for a 3-fold search on 30-300 drawn grasps to overfit its folds.
+    sp, sn = [0.01, 0.025, 0.05, 0.1], [0.1, 0.25, 0.5, 1.0]
+    sp2, sn2 = [0.025, 0.1], [0.1, 0.5]
+    Cs = [10.0, 100.0, 1000.0]
     klr = KernelLogisticRegression(kernel="precomputed")
+    svm_grid = {
+        "svc__C": [0.3, 1.0, 3.0, 10.0, 30.0, 100.0],
+        "svc__gamma": [0.003, 0.01, 0.03, 0.1, 0.3],
+    }
+    svm_wide_grid = {
+        "svc__C": [0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0],
+        "svc__gamma": [0.001, 0.003, 0.01, 0.03, 0.1, 0.3, 1.0],
+    }
     methods = {
         "Bhat": (
             make_pipeline(BhattacharyyaKernel(), klr),
@@ -139,27 +175,25 @@ def grasping(args):
         "Bhat x Count": (
             make_pipeline(ProductKernel(BhattacharyyaKernel(), ContactCountKernel()), klr),
             {
-                "productkernel__k1__sigma_p": sp,
-                "productkernel__k1__sigma_n": sn,
-                "productkernel__k2__gamma": gammas,
+                "productkernel__k1__sigma_p": sp2,
+                "productkernel__k1__sigma_n": sn2,
+                "productkernel__k2__gamma": [0.5, 2.0, 8.0],
                 "kernellogisticregression__C": Cs,
             },
         ),
         "Bhat x Moments": (
             make_pipeline(ProductKernel(BhattacharyyaKernel(), ContactMomentsKernel()), klr),
             {
-                "productkernel__k1__sigma_p": sp,
-                "productkernel__k1__sigma_n": sn,
-                "productkernel__k2__gamma": [0.1, 0.3, 1.0],
+                "productkernel__k1__sigma_p": sp2,
+                "productkernel__k1__sigma_n": sn2,
+                "productkernel__k2__gamma": [0.3, 1.0, 3.0],
                 "kernellogisticregression__C": Cs,
             },
         ),
-        "SVM summary": (
+        "SVM summary": (make_pipeline(SummaryFeatures(), StandardScaler(), SVC()), svm_grid),
+        "SVM wide grid": (
             make_pipeline(SummaryFeatures(), StandardScaler(), SVC()),
-            {
-                "svc__C": [0.3, 1.0, 3.0, 10.0, 30.0, 100.0],
-                "svc__gamma": [0.003, 0.01, 0.03, 0.1, 0.3],
-            },
+            svm_wide_grid,
         ),
     }
     cv = StratifiedKFold(args.folds, shuffle=True, random_state=args.seed)
@@ -174,13 +208,21 @@ def grasping(args):
         sizes,
     )
     for name, key in [
+        ("Bhat", "bhattacharyyakernel__sigma_p"),
+        ("Bhat", "bhattacharyyakernel__sigma_n"),
         ("Bhat", "kernellogisticregression__C"),
+        ("Bhat x Count", "productkernel__k1__sigma_p"),
+        ("Bhat x Count", "productkernel__k1__sigma_n"),
         ("Bhat x Count", "productkernel__k2__gamma"),
         ("Bhat x Count", "kernellogisticregression__C"),
+        ("Bhat x Moments", "productkernel__k1__sigma_p"),
+        ("Bhat x Moments", "productkernel__k1__sigma_n"),
         ("Bhat x Moments", "productkernel__k2__gamma"),
         ("Bhat x Moments", "kernellogisticregression__C"),
         ("SVM summary", "svc__C"),
         ("SVM summary", "svc__gamma"),
+        ("SVM wide grid", "svc__C"),
+        ("SVM wide grid", "svc__gamma"),
     ]:
         print(
             f"  selected {key.split('__')[-1]} ({name}), value:count: "
@@ -207,6 +249,7 @@ def _paired(results, reference, sizes):
 
 
 def stacking(args):
+    args = _with_resamples(args, 5)
     sizes = [10, 30] if args.quick else [10, 30, 90]
     data = make_stacking(n_samples=args.n_scenes, random_state=args.seed)
     aligner = ContactFrameAligner(frame="axis", origin="metadata", axis="metadata")
@@ -258,7 +301,12 @@ def main():
     parser.add_argument("--n-grasps", type=int, default=1000)
     parser.add_argument("--n-scenes", type=int, default=120)
     parser.add_argument("--folds", type=int, default=5)
-    parser.add_argument("--resamples", type=int, default=5)
+    parser.add_argument(
+        "--resamples",
+        type=int,
+        default=None,
+        help="training sets drawn per fold and size (default: 25 for grasping, 5 for stacking)",
+    )
     parser.add_argument("--inner-cv", type=int, default=3)
     parser.add_argument("--n-jobs", type=int, default=1)
     parser.add_argument("--seed", type=int, default=0)
