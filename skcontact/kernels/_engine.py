@@ -287,9 +287,6 @@ def finalize_stats(H, M, E, det, pinv, n, floor):
 
 
 MIRROR_ROWS = 64
-# Side of the square tiles of the mirror copy: a tile's rows (one cache line each) stay in
-# L1 while it is transposed; a row-by-row copy of columns would stride through memory.
-_TILE = 8
 
 
 @numba.njit(**_NJIT)
@@ -299,14 +296,10 @@ def mirror_strip(out, r0, r1):
     for a in range(r0, r1):
         for b in range(a + 1, r1):
             out[b, a] = out[a, b]
-    for j0 in range(r1, n, _TILE):
-        j1 = min(j0 + _TILE, n)
-        for a0 in range(r0, r1, _TILE):
-            a1 = min(a0 + _TILE, r1)
-            for j in range(j0, j1):
-                dst = out[j]
-                for a in range(a0, a1):
-                    dst[a] = out[a, j]
+    for j in range(r1, n):
+        dst = out[j]
+        for a in range(r0, r1):
+            dst[a] = out[a, j]
 
 
 @numba.njit(**_NJIT)
