@@ -15,7 +15,12 @@ and the cost of a 36-setting x 5-fold ``GridSearchCV`` on N = 1000 relative to c
 36 full Gram matrices once. The search is timed with a classifier whose fit, predict and
 score cost next to nothing (the class of highest mean similarity, plain accuracy), so that
 the ratio shows what the kernel (cached Gram matrices, sliced per fold) and GridSearchCV's
-own bookkeeping add; ``SVC(kernel="precomputed")`` shows a real classifier's share.
+own bookkeeping add; ``SVC(kernel="precomputed")`` shows a real classifier's share. The
+Gram matrices, the kernel calls and the cached search are timed as the best of three runs
+(each search starts from an empty cache); the first search in a process can take longer on
+a virtual machine, whose first touch of memory it has not used before is slow. A second
+reference line computes the 36 Gram matrices and keeps them all, as the cache does: holding
+288 MB of new memory costs time of its own (page faults), which the search pays too.
 
 Usage::
 
@@ -180,7 +185,7 @@ def bench_memory(n):
     )
 
 
-def bench_grid_search(n, n_jobs=1):
+def bench_grid_search(n, n_jobs=1, repeat=3):
     from sklearn.base import BaseEstimator, ClassifierMixin
     from sklearn.model_selection import GridSearchCV, KFold
     from sklearn.pipeline import make_pipeline
@@ -214,37 +219,55 @@ def bench_grid_search(n, n_jobs=1):
         for q in grid["bhattacharyyakernel__sigma_n"]
     ]
     bhattacharyya_kernel(X[:10])
-    t0 = time.perf_counter()
-    for p, q in settings:
-        bhattacharyya_kernel(X, sigma_p=p, sigma_n=q, n_jobs=n_jobs)
-    t_gram = time.perf_counter() - t0
+
+    def all_grams(keep=False):
+        kept = []
+        t0 = time.perf_counter()
+        for p, q in settings:
+            K = bhattacharyya_kernel(X, sigma_p=p, sigma_n=q, n_jobs=n_jobs)
+            if keep:
+                kept.append(K)
+        return time.perf_counter() - t0
+
+    t_gram = min(all_grams() for _ in range(repeat))
     print(f"36 full Gram matrices once:           {t_gram:8.2f} s")
+    t_kept = min(all_grams(keep=True) for _ in range(repeat))
+    print(
+        f"  the same, all 36 kept (as the cache keeps them): {t_kept:5.2f} s"
+        "  (fresh memory for 288 MB; not the target's reference)"
+    )
     cv = KFold(5, shuffle=True, random_state=0)
     folds = list(cv.split(np.zeros(n)))
-    clear_cache()
-    t0 = time.perf_counter()
-    for p, q in settings:
-        kern = BhattacharyyaKernel(sigma_p=p, sigma_n=q, n_jobs=n_jobs)
-        for train, test in folds:
-            kern.fit_transform(X[train])
-            kern.transform(X[test])
-    t = time.perf_counter() - t0
+
+    def kernel_calls():
+        clear_cache()
+        t0 = time.perf_counter()
+        for p, q in settings:
+            kern = BhattacharyyaKernel(sigma_p=p, sigma_n=q, n_jobs=n_jobs)
+            for train, test in folds:
+                kern.fit_transform(X[train])
+                kern.transform(X[test])
+        return time.perf_counter() - t0
+
+    t = min(kernel_calls() for _ in range(repeat))
     label = "kernel calls of the search alone"
     print(f"{label:<54} {t:8.2f} s  ({t / t_gram:5.2f} x the Gram matrices)")
-    for name, est in (
-        ("kernel-mean classifier", MeanSim()),
-        ("SVC(precomputed)", SVC(kernel="precomputed")),
+
+    def search(est, cache):
+        clear_cache()
+        pipe = make_pipeline(BhattacharyyaKernel(cache=cache, n_jobs=n_jobs), est)
+        t0 = time.perf_counter()
+        GridSearchCV(pipe, grid, cv=cv).fit(X, y)
+        return time.perf_counter() - t0
+
+    for name, est, cache, runs in (
+        ("kernel-mean classifier", MeanSim(), True, repeat),
+        ("kernel-mean classifier", MeanSim(), False, 1),
+        ("SVC(precomputed)", SVC(kernel="precomputed"), True, 1),
     ):
-        for cache in (True, False):
-            if not cache and name.startswith("SVC"):
-                continue
-            clear_cache()
-            pipe = make_pipeline(BhattacharyyaKernel(cache=cache, n_jobs=n_jobs), est)
-            t0 = time.perf_counter()
-            GridSearchCV(pipe, grid, cv=cv).fit(X, y)
-            t = time.perf_counter() - t0
-            label = f"GridSearchCV, {name}, cache={cache}"
-            print(f"{label:<54} {t:8.2f} s  ({t / t_gram:5.2f} x the Gram matrices)")
+        t = min(search(est, cache) for _ in range(runs))
+        label = f"GridSearchCV, {name}, cache={cache}"
+        print(f"{label:<54} {t:8.2f} s  ({t / t_gram:5.2f} x the Gram matrices)")
 
 
 def main(argv=None):

@@ -247,3 +247,74 @@ def test_base_class_contract_and_opt_out():
     clear_cache()
     assert np.array_equal(Inexact(scale=2.0).fit(X[:20]).transform(X[20:]), direct[20:, :20])
     assert cache_info()["entries"] == 0 and cache_info()["misses"] == 0
+
+
+def test_root_statistics_computed_once_per_search_and_after_clear(monkeypatch):
+    X, y = _problem()
+    calls = []
+    original = BhattacharyyaKernel._set_statistics
+
+    def counting(self, sets):
+        calls.append(len(sets))
+        return original(self, sets)
+
+    monkeypatch.setattr(BhattacharyyaKernel, "_set_statistics", counting)
+    grid = {
+        "bhattacharyyakernel__sigma_p": [0.01, 0.05],
+        "bhattacharyyakernel__sigma_n": [0.1, 1.0],
+    }
+    pipe = make_pipeline(BhattacharyyaKernel(), SVC(kernel="precomputed"))
+    GridSearchCV(pipe, grid, cv=KFold(3)).fit(X, y)
+    # One root Gram per setting, all computed from one set of whole-dataset statistics; the
+    # final refit on X itself is served from the cache too.
+    assert cache_info()["entries"] == 4
+    assert calls.count(len(X)) == 1
+    # The statistics are read-only: a kernel cannot corrupt them for the next setting.
+    means = X._cache_set_statistics[(BhattacharyyaKernel.__module__, "BhattacharyyaKernel")][1][0]
+    assert not means.flags.writeable
+    # After clear_cache() (e.g. once the dataset was modified in place) they are recomputed,
+    # and the values follow the modified contacts.
+    X.points[:, 0] += 0.5
+    clear_cache()
+    calls.clear()
+    kern = BhattacharyyaKernel()
+    K_cached = kern.fit_transform(X[np.arange(40)])
+    direct = BhattacharyyaKernel(cache=False).fit_transform(X[np.arange(40)])
+    assert calls.count(len(X)) == 1
+    assert np.array_equal(K_cached, direct)
+
+
+def test_root_statistics_not_pickled():
+    import pickle
+
+    X, _ = _problem()
+    BhattacharyyaKernel().fit_transform(X[np.arange(50)])
+    assert hasattr(X, "_cache_set_statistics")
+    restored = pickle.loads(pickle.dumps(X))
+    assert not hasattr(restored, "_cache_set_statistics")
+    assert np.array_equal(restored.points, X.points)
+
+
+def test_cached_parameter_names_are_per_class():
+    import inspect
+
+    from skcontact.kernels import ContactCountKernel
+
+    class Wider(BhattacharyyaKernel):
+        def __init__(self, extra=1, sigma_p=0.01):
+            super().__init__(sigma_p=sigma_p)
+            self.extra = extra
+
+    def signature_names(cls):
+        return sorted(p for p in inspect.signature(cls.__init__).parameters if p != "self")
+
+    # The parent's names are looked up first, so a subclass or sibling inheriting the
+    # parent's cached list would fail here.
+    assert sorted(BhattacharyyaKernel().get_params()) == signature_names(BhattacharyyaKernel)
+    assert sorted(Wider(extra=3).get_params()) == ["extra", "sigma_p"]
+    assert Wider(extra=3).get_params()["extra"] == 3
+    assert sorted(ContactCountKernel().get_params()) == signature_names(ContactCountKernel)
+    assert sorted(BhattacharyyaKernel().get_params()) == signature_names(BhattacharyyaKernel)
+    # The returned list is a copy: changing it does not change later answers.
+    BhattacharyyaKernel._get_param_names().append("bogus")
+    assert "bogus" not in BhattacharyyaKernel().get_params()

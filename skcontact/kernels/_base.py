@@ -10,9 +10,12 @@ A kernel between contact sets is a transformer: ``fit(X)`` remembers the trainin
   attributes ``sigma_p``, ``sigma_n``, ``sigma0``, ``n_position_dims`` (used by
   :meth:`_sigma0_diag`), ``n_jobs`` and ``cache`` (bool: may the shared Gram cache be used);
 * ``_set_statistics(self, X)`` -- hyperparameter-independent per-set statistics of a
-  validated :class:`~skcontact.ContactSets` (e.g. means and covariances); any object. For
-  the training sets it is computed on first use (``fit_statistics_``), for ``transform``
-  inputs once per call, and not at all for calls served from the Gram cache;
+  validated :class:`~skcontact.ContactSets` (e.g. means and covariances); any object. It may
+  not depend on the constructor parameters: the statistics of a whole dataset, from which
+  the Gram cache computes its entries, are computed once per kernel class and reused for
+  every hyperparameter setting (and must not be modified by ``_compute_gram``). For the
+  training sets it is computed on first use (``fit_statistics_``), for ``transform`` inputs
+  once per call, and not at all for calls served from the Gram cache;
 * ``_effective_params(self, d)`` -- validates the hyperparameters for ``d`` features per
   contact and returns a hashable tuple of everything the kernel *values* depend on (not
   ``n_jobs``/``cache``). It is the cache key and is passed back to ``_compute_gram``. Raise
@@ -45,6 +48,7 @@ because values are deterministic per pair, blocking never changes a result.
 from __future__ import annotations
 
 import dataclasses
+import threading
 
 import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
@@ -59,6 +63,17 @@ from ._engine import take_rows_cols
 from ._gaussian import build_sigma0
 
 __all__ = ["ContactInputTags"]
+
+_ROOT_STATISTICS_LOCK = threading.Lock()
+
+
+def _read_only(stats):
+    """Mark the arrays of shared statistics (an array or a tuple of arrays) read-only."""
+    for array in stats if isinstance(stats, tuple) else (stats,):
+        if isinstance(array, np.ndarray):
+            array.setflags(write=False)
+    return stats
+
 
 # Compute the Gram matrix of a whole dataset (to slice folds from it) right away when it has
 # at most this many times the kernel values of the current request; otherwise only once the
@@ -83,9 +98,13 @@ class ContactInputTags(InputTags):
     contact_sets: bool = True
 
 
+# Tags are built several times per fit inside GridSearchCV; look the field names up once.
+_INPUT_TAG_FIELDS = tuple(f.name for f in dataclasses.fields(InputTags))
+
+
 def contact_input_tags(tags):
     """Replace ``tags.input_tags`` by :class:`ContactInputTags` for contact-set input."""
-    fields = {f.name: getattr(tags.input_tags, f.name) for f in dataclasses.fields(InputTags)}
+    fields = {name: getattr(tags.input_tags, name) for name in _INPUT_TAG_FIELDS}
     fields.update(two_d_array=False, three_d_array=True, pairwise=False, allow_nan=False)
     tags.input_tags = ContactInputTags(**fields, contact_sets=True)
     return tags
@@ -117,6 +136,17 @@ class _SetKernelBase(KernelOperatorsMixin, TransformerMixin, BaseEstimator):
         raise TypeError(f"{type(self).__name__} must implement _compute_gram.")
 
     # ------------------------------------------------------------------ helpers
+    @classmethod
+    def _get_param_names(cls):
+        # scikit-learn inspects the signature of __init__ on every get_params call, and
+        # GridSearchCV's bookkeeping (clone, set_params, tags) makes about a dozen per fit;
+        # the names of a class never change, so they are computed once per class.
+        names = cls.__dict__.get("_param_names")
+        if names is None:
+            names = tuple(super()._get_param_names())
+            cls._param_names = names
+        return list(names)
+
     def _sigma0_diag(self, d):
         """Diagonal of Sigma0 (variances) from ``sigma_p``/``sigma_n``/``sigma0``."""
         return build_sigma0(d, self.sigma_p, self.sigma_n, self.sigma0, self.n_position_dims)
@@ -275,6 +305,26 @@ class _SetKernelBase(KernelOperatorsMixin, TransformerMixin, BaseEstimator):
             out[r1:, r0:r1] = K[:, r1 - r0 :].T
         return out
 
+    def _root_statistics(self, root):
+        """``_set_statistics(root)``, kept on the root for the other settings of a search.
+
+        Statistics do not depend on the hyperparameters, so a grid search over a dataset
+        computes them once per kernel class, not once per setting. They live on the root
+        object as ``_cache_set_statistics`` (dropped from pickles, freed with the dataset) and
+        are recomputed after :func:`clear_cache`.
+        """
+        key = (type(self).__module__, type(self).__qualname__)
+        generation = GRAM_CACHE.generation
+        with _ROOT_STATISTICS_LOCK:
+            store = root.__dict__.setdefault("_cache_set_statistics", {})
+            kept = store.get(key)
+        if kept is not None and kept[0] == generation:
+            return kept[1]
+        stats = _read_only(self._set_statistics(root))
+        with _ROOT_STATISTICS_LOCK:
+            store[key] = (generation, stats)
+        return stats
+
     @staticmethod
     def _slice_root(K_root, rows, cols, dtype):
         if dtype == np.float64:
@@ -306,7 +356,7 @@ class _SetKernelBase(KernelOperatorsMixin, TransformerMixin, BaseEstimator):
             demand = GRAM_CACHE.add_demand(key, requested)
             if root_pairs > _ROOT_GRAM_FACTOR * requested and demand < root_pairs:
                 return self._direct(X, symmetric, dtype)
-            root_stats = self._set_statistics(root)
+            root_stats = self._root_statistics(root)
             K_root = self._compute_gram(
                 root_stats, None, self.effective_params_, n_jobs=self.n_jobs
             )

@@ -13,7 +13,9 @@ and pickles do not contain it. It never changes a result: cached entries are com
 same compiled engine as direct blocks, and slices equal direct computations bit for bit.
 
 Datasets are treated as immutable: modifying the ``points`` of a ``ContactSets`` in place
-after a kernel has seen it may return stale cached values (call :func:`clear_cache`).
+after a kernel has seen it may return stale cached values: Gram matrices, and the per-set
+statistics (e.g. means and covariances) from which the entries of every hyperparameter
+setting are computed, which are kept on the dataset object itself (call :func:`clear_cache`).
 
 The size limit defaults to 512 MiB (``SKCONTACT_CACHE_BYTES`` in the environment overrides
 it at import) and is changed with :func:`set_cache_limit`; a limit of 0 switches caching off.
@@ -61,6 +63,9 @@ class GramCache:
         self._lock = threading.RLock()
         self.hits = 0
         self.misses = 0
+        # Bumped by clear(): per-dataset statistics kept elsewhere for the cache's entries
+        # (see _SetKernelBase._root_statistics) are valid only for the generation they record.
+        self.generation = 0
 
     def get(self, key):
         """Return the entry for ``key`` (marking it recently used) or None; counts hits/misses."""
@@ -109,6 +114,7 @@ class GramCache:
 
     def clear(self):
         with self._lock:
+            self.generation += 1
             self._items.clear()
             self._demand.clear()
             self._bytes = 0
