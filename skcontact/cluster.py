@@ -21,6 +21,8 @@ from sklearn.metrics.pairwise import PAIRWISE_KERNEL_FUNCTIONS, pairwise_kernels
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import validate_data
 
+from ._estimator import CachedParamNamesMixin
+
 __all__ = ["SpectralContactClustering", "clustering_score"]
 
 # Lloyd iterations per k-means run; a run stops earlier as soon as no label changes.
@@ -380,7 +382,7 @@ def _is_kernel_object(kernel):
     return hasattr(kernel, "fit_transform") and not isinstance(kernel, str)
 
 
-class SpectralContactClustering(ClusterMixin, BaseEstimator):
+class SpectralContactClustering(ClusterMixin, CachedParamNamesMixin, BaseEstimator):
     """Shi–Malik normalised-cut spectral clustering with automatic number of clusters.
 
     Implements Section 2.5 of Kroemer et al. (2018). From the kernel matrix ``K`` of the

@@ -28,6 +28,7 @@ from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
 from ._contact_sets import check_contact_sets
+from ._estimator import CachedParamNamesMixin
 from ._normals import _check_unit_directions, _unit, estimate_normals
 
 __all__ = [
@@ -56,7 +57,7 @@ def _check_positive_real(value, name):
 # ============================================================================ tactile
 
 
-class TactileContactExtractor(TransformerMixin, BaseEstimator):
+class TactileContactExtractor(TransformerMixin, CachedParamNamesMixin, BaseEstimator):
     """Contacts from tactile sensor arrays: the taxels whose reading reaches a threshold.
 
     **Input convention.** Each sample is the full taxel array of one interaction as an
@@ -518,7 +519,7 @@ def label_points_by_distance(X, threshold, *, n_per_class=None, random_state=Non
     return labels
 
 
-class PointCloudContactExtractor(TransformerMixin, BaseEstimator):
+class PointCloudContactExtractor(TransformerMixin, CachedParamNamesMixin, BaseEstimator):
     """Contacts from point-cloud models: classify primary points as touching the secondary.
 
     Section 2.1 of Kroemer et al. (2018). Every primary point gets the two proximity features

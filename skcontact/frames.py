@@ -23,6 +23,7 @@ import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
 
 from ._contact_sets import check_contact_sets
+from ._estimator import CachedParamNamesMixin
 
 __all__ = ["ContactFrameAligner", "interaction_frame"]
 
@@ -294,7 +295,7 @@ def _resolve_columns(position_columns, direction_columns, d):
     return pos.astype(np.int64), dirs.astype(np.int64)
 
 
-class ContactFrameAligner(TransformerMixin, BaseEstimator):
+class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator):
     """Express world-frame contact sets in per-sample interaction frames.
 
     Each contact's position columns are translated and rotated, ``p' = R^T (p - rho)``; its

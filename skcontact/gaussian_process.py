@@ -55,6 +55,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, column_or_1d
 
 from ._contact_sets import ContactSets, check_contact_sets
+from ._estimator import CachedParamNamesMixin
 from .kernels._base import contact_input_tags
 from .kernels._bhattacharyya import BhattacharyyaKernel, _check_reg_covar
 from .kernels._compose import ConstantKernel, ProductKernel, SumKernel
@@ -717,7 +718,7 @@ def as_kernel_transformer(kernel):
 # --------------------------------------------------------------------------------------------
 # Gaussian-process kernels as kernel transformers
 # --------------------------------------------------------------------------------------------
-class GPKernelTransformer(TransformerMixin, BaseEstimator):
+class GPKernelTransformer(TransformerMixin, CachedParamNamesMixin, BaseEstimator):
     """Use a Gaussian-process kernel as a kernel transformer (``fit`` / ``transform``).
 
     ``fit(X)`` remembers the training samples, ``transform(X)`` returns
@@ -1017,7 +1018,7 @@ def tune_kernel_hyperparameters(
     )
 
 
-class LearnedKernelLogisticRegression(ClassifierMixin, BaseEstimator):
+class LearnedKernelLogisticRegression(ClassifierMixin, CachedParamNamesMixin, BaseEstimator):
     """Kernel logistic regression with kernel hyperparameters learned by gradient ascent.
 
     ``fit`` first sets the hyperparameters of ``kernel`` (and ``C`` with ``learn_C=True``) by

@@ -19,6 +19,7 @@ from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
 from ._contact_sets import ContactSets, check_contact_sets
+from ._estimator import CachedParamNamesMixin
 from .kernels._base import contact_input_tags
 from .kernels._bhattacharyya import BhattacharyyaKernel
 from .kernels._blocks import rows_per_block
@@ -26,7 +27,9 @@ from .kernels._blocks import rows_per_block
 __all__ = ["ContactNystroem"]
 
 
-class ContactNystroem(ClassNamePrefixFeaturesOutMixin, TransformerMixin, BaseEstimator):
+class ContactNystroem(
+    ClassNamePrefixFeaturesOutMixin, TransformerMixin, CachedParamNamesMixin, BaseEstimator
+):
     """Nystroem features of a contact-set kernel: ``K(X, landmarks) K_mm^(-1/2)``.
 
     ``fit`` draws ``n_components`` landmark sets at random from the training sets, computes

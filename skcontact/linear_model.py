@@ -28,6 +28,8 @@ from sklearn.utils.class_weight import compute_class_weight
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, column_or_1d, validate_data
 
+from ._estimator import CachedParamNamesMixin
+
 __all__ = ["KernelLogisticRegression"]
 
 # |y f| beyond this is treated as this value when forming the Newton weights. The weights are
@@ -441,7 +443,7 @@ def _check_sample_weight(sample_weight, n_samples):
     return sw
 
 
-class KernelLogisticRegression(ClassifierMixin, BaseEstimator):
+class KernelLogisticRegression(ClassifierMixin, CachedParamNamesMixin, BaseEstimator):
     """Kernel logistic regression fitted by Newton's method (IRLS) in the dual.
 
     For a binary problem the model is (Kroemer et al., 2018, Section 2.4)

@@ -27,6 +27,7 @@ from sklearn.base import BaseEstimator, clone
 from sklearn.utils import check_random_state
 
 from ._contact_sets import ContactSets
+from ._estimator import CachedParamNamesMixin
 from ._progress import make_progress
 from ._towers import drop_block, top_surface_cloud, tower_is_stable
 from .datasets._geometry import Block, arch, box, cylinder, l_block, triangular_prism
@@ -170,7 +171,7 @@ class PlacementResult:
 # ============================================================================ search
 
 
-class PlacementSearch(BaseEstimator):
+class PlacementSearch(CachedParamNamesMixin, BaseEstimator):
     """Top-down placement search for a block, scored by a contact-distribution classifier.
 
     Section 3.3.3 of Kroemer et al. (2018). The candidates lie on a horizontal strip:

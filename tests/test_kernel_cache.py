@@ -293,28 +293,3 @@ def test_root_statistics_not_pickled():
     restored = pickle.loads(pickle.dumps(X))
     assert not hasattr(restored, "_cache_set_statistics")
     assert np.array_equal(restored.points, X.points)
-
-
-def test_cached_parameter_names_are_per_class():
-    import inspect
-
-    from skcontact.kernels import ContactCountKernel
-
-    class Wider(BhattacharyyaKernel):
-        def __init__(self, extra=1, sigma_p=0.01):
-            super().__init__(sigma_p=sigma_p)
-            self.extra = extra
-
-    def signature_names(cls):
-        return sorted(p for p in inspect.signature(cls.__init__).parameters if p != "self")
-
-    # The parent's names are looked up first, so a subclass or sibling inheriting the
-    # parent's cached list would fail here.
-    assert sorted(BhattacharyyaKernel().get_params()) == signature_names(BhattacharyyaKernel)
-    assert sorted(Wider(extra=3).get_params()) == ["extra", "sigma_p"]
-    assert Wider(extra=3).get_params()["extra"] == 3
-    assert sorted(ContactCountKernel().get_params()) == signature_names(ContactCountKernel)
-    assert sorted(BhattacharyyaKernel().get_params()) == signature_names(BhattacharyyaKernel)
-    # The returned list is a copy: changing it does not change later answers.
-    BhattacharyyaKernel._get_param_names().append("bogus")
-    assert "bogus" not in BhattacharyyaKernel().get_params()

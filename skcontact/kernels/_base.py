@@ -56,6 +56,7 @@ from sklearn.utils._tags import InputTags
 from sklearn.utils.validation import check_is_fitted
 
 from .._contact_sets import ContactSets, check_contact_sets
+from .._estimator import CachedParamNamesMixin
 from ._blocks import rows_per_block
 from ._cache import GRAM_CACHE
 from ._compose import KernelOperatorsMixin
@@ -110,7 +111,7 @@ def contact_input_tags(tags):
     return tags
 
 
-class _SetKernelBase(KernelOperatorsMixin, TransformerMixin, BaseEstimator):
+class _SetKernelBase(KernelOperatorsMixin, TransformerMixin, CachedParamNamesMixin, BaseEstimator):
     """Base class of the kernels between contact sets (see the module docstring).
 
     Attributes (after ``fit``)
@@ -136,17 +137,6 @@ class _SetKernelBase(KernelOperatorsMixin, TransformerMixin, BaseEstimator):
         raise TypeError(f"{type(self).__name__} must implement _compute_gram.")
 
     # ------------------------------------------------------------------ helpers
-    @classmethod
-    def _get_param_names(cls):
-        # scikit-learn inspects the signature of __init__ on every get_params call, and
-        # GridSearchCV's bookkeeping (clone, set_params, tags) makes about a dozen per fit;
-        # the names of a class never change, so they are computed once per class.
-        names = cls.__dict__.get("_param_names")
-        if names is None:
-            names = tuple(super()._get_param_names())
-            cls._param_names = names
-        return list(names)
-
     def _sigma0_diag(self, d):
         """Diagonal of Sigma0 (variances) from ``sigma_p``/``sigma_n``/``sigma0``."""
         return build_sigma0(d, self.sigma_p, self.sigma_n, self.sigma0, self.n_position_dims)

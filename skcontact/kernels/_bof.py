@@ -14,6 +14,7 @@ from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, check_random_state, validate_data
 
 from .._contact_sets import check_contact_sets
+from .._estimator import CachedParamNamesMixin
 from ._gaussian import build_sigma0
 
 __all__ = ["BagOfContacts", "ExpChi2Kernel", "soft_assignment"]
@@ -88,7 +89,7 @@ def soft_assignment(points, dictionary, variances):
     return out
 
 
-class BagOfContacts(TransformerMixin, BaseEstimator):
+class BagOfContacts(TransformerMixin, CachedParamNamesMixin, BaseEstimator):
     """Bag-of-features vectors of contact sets (the paper's BoF baseline).
 
     A dictionary of ``n_words`` prototype contacts is learned by k-means over all training
@@ -346,7 +347,7 @@ class BagOfContacts(TransformerMixin, BaseEstimator):
         return np.asarray(names, dtype=object)
 
 
-class ExpChi2Kernel(TransformerMixin, BaseEstimator):
+class ExpChi2Kernel(TransformerMixin, CachedParamNamesMixin, BaseEstimator):
     """Exponential chi-squared kernel on histogram features (the paper's Exp chi2 baseline).
 
     ``fit`` keeps the training features; ``transform`` returns the Gram rows

@@ -23,6 +23,7 @@ from sklearn.utils.metaestimators import _BaseComposition
 from sklearn.utils.validation import check_is_fitted
 
 from .._contact_sets import ContactSets, check_contact_sets
+from .._estimator import CachedParamNamesMixin
 from ._compose import KernelOperatorsMixin, _check_part
 
 __all__ = ["ChannelKernel", "MultiChannelContactSets", "check_multichannel_contact_sets"]
@@ -239,7 +240,9 @@ def check_multichannel_contact_sets(X, *, names=None, name="X"):
     return X
 
 
-class ChannelKernel(KernelOperatorsMixin, TransformerMixin, _BaseComposition):
+class ChannelKernel(
+    KernelOperatorsMixin, TransformerMixin, CachedParamNamesMixin, _BaseComposition
+):
     """Apply one kernel per channel of multi-channel samples and multiply or add the results.
 
     For samples with channels ``c = 1..m`` (e.g. hand-object and object-table contacts),

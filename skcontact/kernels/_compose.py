@@ -25,6 +25,8 @@ from sklearn.base import BaseEstimator, TransformerMixin, clone
 from sklearn.utils import get_tags
 from sklearn.utils.validation import _num_samples, check_is_fitted
 
+from .._estimator import CachedParamNamesMixin
+
 __all__ = [
     "ConstantKernel",
     "KernelOperatorsMixin",
@@ -143,7 +145,7 @@ class KernelOperatorsMixin:
         return NotImplemented
 
 
-class ConstantKernel(KernelOperatorsMixin, TransformerMixin, BaseEstimator):
+class ConstantKernel(KernelOperatorsMixin, TransformerMixin, CachedParamNamesMixin, BaseEstimator):
     """Constant kernel ``k(X_i, X_j) = value`` for any samples.
 
     Added to another kernel it acts like a bias term (``k + c``). It accepts any input with
@@ -231,7 +233,9 @@ class ConstantKernel(KernelOperatorsMixin, TransformerMixin, BaseEstimator):
         return tags
 
 
-class _BinaryKernelOperator(KernelOperatorsMixin, TransformerMixin, BaseEstimator):
+class _BinaryKernelOperator(
+    KernelOperatorsMixin, TransformerMixin, CachedParamNamesMixin, BaseEstimator
+):
     """Shared fit / transform of :class:`ProductKernel` and :class:`SumKernel`."""
 
     def __init__(self, k1, k2):
@@ -399,7 +403,7 @@ class SumKernel(_BinaryKernelOperator):
         return K1 + K2
 
 
-class ScaledKernel(KernelOperatorsMixin, TransformerMixin, BaseEstimator):
+class ScaledKernel(KernelOperatorsMixin, TransformerMixin, CachedParamNamesMixin, BaseEstimator):
     """A kernel multiplied by a non-negative weight, ``k(X_i, X_j) = weight * k0(X_i, X_j)``.
 
     Parameters
