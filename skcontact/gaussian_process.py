@@ -326,7 +326,36 @@ def _check_bounds(bounds, name):
     return bounds
 
 
-class BhattacharyyaGPKernel(GenericKernelMixin, Kernel):
+class _NormalisedSetKernelMixin:
+    """``diag`` and ``is_stationary`` of the normalised Gaussian-process kernels on contact sets."""
+
+    def diag(self, X):
+        """Diagonal of ``K(X, X)``: ones (the kernel is normalised; ``k(empty, empty) = 1``).
+
+        Parameters
+        ----------
+        X : contact sets
+            Samples.
+
+        Returns
+        -------
+        ndarray of shape (n_samples,)
+            Ones.
+        """
+        return np.ones(len(_to_contact_sets(X)))
+
+    def is_stationary(self):
+        """Whether the kernel is stationary: no (it is not a function of ``X - Y``).
+
+        Returns
+        -------
+        bool
+            False.
+        """
+        return False
+
+
+class BhattacharyyaGPKernel(_NormalisedSetKernelMixin, GenericKernelMixin, Kernel):
     """The Bhattacharyya kernel on contact sets as a Gaussian-process kernel.
 
     The same kernel as :class:`~skcontact.BhattacharyyaKernel` (Kroemer et al., 2018,
@@ -531,31 +560,6 @@ class BhattacharyyaGPKernel(GenericKernelMixin, Kernel):
             raise ValueError(f"X: samples {i} and {j} give a singular average covariance.")
         return K, G
 
-    def diag(self, X):
-        """Diagonal of ``K(X, X)``: ones (also ``k(empty, empty) = 1``).
-
-        Parameters
-        ----------
-        X : contact sets
-            Samples.
-
-        Returns
-        -------
-        ndarray of shape (n_samples,)
-            Ones.
-        """
-        return np.ones(len(_to_contact_sets(X)))
-
-    def is_stationary(self):
-        """Whether the kernel is stationary: no (it is not a function of ``X - Y``).
-
-        Returns
-        -------
-        bool
-            False.
-        """
-        return False
-
     def __repr__(self):
         if self._ard:
             sigma = np.round(np.atleast_1d(np.asarray(self.sigma0, dtype=float)), 5).tolist()
@@ -563,7 +567,7 @@ class BhattacharyyaGPKernel(GenericKernelMixin, Kernel):
         return f"BhattacharyyaGP(sigma_p={self.sigma_p:.4g}, sigma_n={self.sigma_n:.4g})"
 
 
-class ContactCountGPKernel(GenericKernelMixin, Kernel):
+class ContactCountGPKernel(_NormalisedSetKernelMixin, GenericKernelMixin, Kernel):
     """RBF kernel on ``log(1 + n_i)`` (number of contacts) as a Gaussian-process kernel.
 
     ``k(X_i, X_j) = exp(-gamma * (log(1 + n_i) - log(1 + n_j))**2)``, the kernel of
@@ -631,31 +635,6 @@ class ContactCountGPKernel(GenericKernelMixin, Kernel):
         if self.hyperparameter_gamma.fixed:
             return K, np.empty((len(a), len(a), 0))
         return K, (-gamma * sq * K)[:, :, None]
-
-    def diag(self, X):
-        """Diagonal of ``K(X, X)``: ones.
-
-        Parameters
-        ----------
-        X : contact sets
-            Samples.
-
-        Returns
-        -------
-        ndarray of shape (n_samples,)
-            Ones.
-        """
-        return np.ones(len(_to_contact_sets(X)))
-
-    def is_stationary(self):
-        """Whether the kernel is stationary in the contact sets: no.
-
-        Returns
-        -------
-        bool
-            False.
-        """
-        return False
 
     def to_transformer(self, **kwargs):
         """The equivalent :class:`~skcontact.kernels.ContactCountKernel` (a transformer).
