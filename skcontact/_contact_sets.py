@@ -26,7 +26,24 @@ def _derive_token(parent, tag):
     return digest.hexdigest()
 
 
-class ContactSets:
+class _SampleRows:
+    """``shape`` and ``ndim`` of a container with one entry per sample (``n_samples``).
+
+    scikit-learn's indexing and validation helpers read them to treat the object as rows.
+    """
+
+    @property
+    def shape(self):
+        """``(n_samples,)``, so that scikit-learn treats the object as indexable rows."""
+        return (self.n_samples,)
+
+    @property
+    def ndim(self):
+        """Always 1: one entry per sample."""
+        return 1
+
+
+class ContactSets(_SampleRows):
     """Ragged collection of contact sets, one set per sample.
 
     All contacts are packed into one ``(n_contacts_total, d)`` float64 array and a vector of
@@ -531,16 +548,6 @@ class ContactSets:
     def n_samples(self):
         """Number of sets."""
         return self.offsets.size - 1
-
-    @property
-    def shape(self):
-        """``(n_samples,)``, so that scikit-learn treats the object as indexable rows."""
-        return (self.n_samples,)
-
-    @property
-    def ndim(self):
-        """Always 1: one entry per sample."""
-        return 1
 
     def __len__(self):
         return self.offsets.size - 1

@@ -22,14 +22,14 @@ from sklearn.utils import Bunch
 from sklearn.utils.metaestimators import _BaseComposition
 from sklearn.utils.validation import check_is_fitted
 
-from .._contact_sets import ContactSets, check_contact_sets
+from .._contact_sets import ContactSets, _SampleRows, check_contact_sets
 from .._estimator import CachedParamNamesMixin
 from ._compose import KernelOperatorsMixin, _check_part
 
 __all__ = ["ChannelKernel", "MultiChannelContactSets", "check_multichannel_contact_sets"]
 
 
-class MultiChannelContactSets:
+class MultiChannelContactSets(_SampleRows):
     """Samples made of several named contact sets (channels).
 
     Sample ``i`` is the collection ``{name: channels[name][i] for name in names}``. Every
@@ -130,16 +130,6 @@ class MultiChannelContactSets:
     def n_samples(self):
         """Number of samples."""
         return len(next(iter(self._channels.values())))
-
-    @property
-    def shape(self):
-        """``(n_samples,)``, so that scikit-learn treats the object as indexable rows."""
-        return (self.n_samples,)
-
-    @property
-    def ndim(self):
-        """Always 1: one entry per sample."""
-        return 1
 
     def __len__(self):
         return self.n_samples
