@@ -282,6 +282,20 @@ def test_generated_module_is_up_to_date():
     assert path.read_text() == _codegen.generate_source()
 
 
+def test_generated_module_imports_only_the_leaf():
+    # The generated loops import their helpers from the leaf module, never from _engine
+    # (which imports them): no import cycle, and every helper name stays in _engine.
+    import ast
+
+    from skcontact.kernels import _engine, _pair_math
+
+    tree = ast.parse(_codegen.generate_source())
+    modules = {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)}
+    assert modules == {"_pair_math"}
+    for name in ("BLOCK", "block_generic", "exp_times", "ldl_generic", "special_value"):
+        assert getattr(_engine, name) is getattr(_pair_math, name)
+
+
 # ----------------------------------------------------------------------------- properties
 
 contact_sets = st.integers(1, 6).flatmap(

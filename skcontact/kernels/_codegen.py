@@ -27,8 +27,8 @@ import math
 import numba
 import numpy as np
 
-from ._engine import BLOCK as _ENGINE_BLOCK
-from ._engine import block_generic, exp_times, ldl_generic, special_value
+from ._pair_math import BLOCK as _ENGINE_BLOCK
+from ._pair_math import block_generic, exp_times, ldl_generic, special_value
 
 # Pairs per block; a literal here so that numba's on-disk cache of this file is invalidated
 # when it changes (numba does not track globals imported from other modules).
@@ -204,7 +204,7 @@ def generate_source():
     str
         The module source.
     """
-    from ._engine import BLOCK
+    from ._pair_math import BLOCK
 
     parts = [_HEADER.format(max_d=MAX_UNROLLED_D, block=BLOCK)]
     for d in range(1, MAX_UNROLLED_D + 1):
