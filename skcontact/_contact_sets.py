@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import hashlib
 import numbers
-import threading
 import uuid
-from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 
 import numpy as np
+
+# The derived-roots LRU is one of the caches behind skcontact.kernels.clear_cache().
+from ._cache import DERIVED_ROOTS as _DERIVED_ROOTS
+from ._cache import DerivedRootCache as _DerivedRootCache  # noqa: F401
 
 __all__ = ["ContactSets", "check_contact_sets"]
 
@@ -650,42 +652,6 @@ class ContactSets(_SampleRows):
 
     def __setstate__(self, state):
         self.__dict__.update(state)
-
-
-class _DerivedRootCache:
-    """Small thread-safe LRU of mapped datasets, bounded in entries and bytes."""
-
-    def __init__(self, max_entries=8, max_bytes=256 * 2**20):
-        self.max_entries = max_entries
-        self.max_bytes = max_bytes
-        self._items = OrderedDict()
-        self._lock = threading.Lock()
-
-    def get(self, key):
-        with self._lock:
-            value = self._items.get(key)
-            if value is not None:
-                self._items.move_to_end(key)
-            return value
-
-    def put(self, key, value):
-        size = value.points.nbytes
-        if size > self.max_bytes:
-            return
-        with self._lock:
-            self._items[key] = value
-            self._items.move_to_end(key)
-            total = sum(v.points.nbytes for v in self._items.values())
-            while len(self._items) > self.max_entries or total > self.max_bytes:
-                _, old = self._items.popitem(last=False)
-                total -= old.points.nbytes
-
-    def clear(self):
-        with self._lock:
-            self._items.clear()
-
-
-_DERIVED_ROOTS = _DerivedRootCache()
 
 
 def _check_metadata(metadata, n):

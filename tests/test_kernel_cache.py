@@ -9,6 +9,7 @@ from sklearn.pipeline import make_pipeline
 from sklearn.svm import SVC
 
 from skcontact import ContactSets
+from skcontact._cache import DERIVED_ROOTS, SET_STATISTICS
 from skcontact.kernels import (
     BhattacharyyaKernel,
     cache_info,
@@ -18,6 +19,8 @@ from skcontact.kernels import (
 )
 from skcontact.kernels._base import _SetKernelBase
 from skcontact.kernels._cache import GRAM_CACHE, GramCache
+
+_BH_KEY = (BhattacharyyaKernel.__module__, "BhattacharyyaKernel")
 
 
 @pytest.fixture(autouse=True)
@@ -270,7 +273,7 @@ def test_root_statistics_computed_once_per_search_and_after_clear(monkeypatch):
     assert cache_info()["entries"] == 4
     assert calls.count(len(X)) == 1
     # The statistics are read-only: a kernel cannot corrupt them for the next setting.
-    means = X._cache_set_statistics[(BhattacharyyaKernel.__module__, "BhattacharyyaKernel")][1][0]
+    means = SET_STATISTICS.get(X, _BH_KEY)[0]
     assert not means.flags.writeable
     # After clear_cache() (e.g. once the dataset was modified in place) they are recomputed,
     # and the values follow the modified contacts.
@@ -284,12 +287,106 @@ def test_root_statistics_computed_once_per_search_and_after_clear(monkeypatch):
     assert np.array_equal(K_cached, direct)
 
 
-def test_root_statistics_not_pickled():
+def test_root_statistics_not_written_into_the_dataset_nor_pickled():
     import pickle
 
     X, _ = _problem()
     BhattacharyyaKernel().fit_transform(X[np.arange(50)])
-    assert hasattr(X, "_cache_set_statistics")
+    assert SET_STATISTICS.get(X, _BH_KEY) is not None
+    assert not any(k.startswith("_cache") for k in vars(X))
     restored = pickle.loads(pickle.dumps(X))
-    assert not hasattr(restored, "_cache_set_statistics")
+    assert SET_STATISTICS.get(restored, _BH_KEY) is None
     assert np.array_equal(restored.points, X.points)
+
+
+def _map_views(X):
+    # A set-by-set mapping of two folds: the mapped root goes to the derived-roots cache.
+    def shift(sets):
+        return sets.points + 1.0, sets.offsets, None
+
+    return X[np.arange(30)].map(shift, tag="shift"), X[np.arange(30, 60)].map(shift, tag="shift")
+
+
+def _fill_all_caches():
+    X, _ = _problem()
+    a, b = _map_views(X)
+    assert a.root is b.root
+    BhattacharyyaKernel().fit(a).transform(b)
+    return X, a.root
+
+
+def test_clear_cache_empties_all_three_caches():
+    X, mapped = _fill_all_caches()
+    info = cache_info()
+    assert info["entries"] == 1
+    assert info["derived_roots"]["entries"] == 1
+    assert info["set_statistics"]["entries"] == 1 and info["set_statistics"]["datasets"] == 1
+    assert SET_STATISTICS.get(mapped, _BH_KEY) is not None
+    clear_cache()
+    info = cache_info()
+    assert info["entries"] == 0 and info["bytes"] == 0
+    assert info["derived_roots"] == {"entries": 0, "bytes": 0, "max_bytes": info["max_bytes"] // 2}
+    assert info["set_statistics"]["entries"] == 0 and info["set_statistics"]["bytes"] == 0
+    assert SET_STATISTICS.get(mapped, _BH_KEY) is None
+    assert DERIVED_ROOTS.get((X.source, "shift")) is None
+
+
+def test_set_cache_limit_bounds_all_three_caches():
+    X, mapped = _fill_all_caches()
+    stats_bytes = cache_info()["set_statistics"]["bytes"]
+    assert stats_bytes > 0
+    # A limit below each cache's content evicts from all three.
+    set_cache_limit(min(stats_bytes, mapped.points.nbytes) - 1)
+    info = cache_info()
+    assert info["entries"] == 0
+    assert info["derived_roots"]["entries"] == 0
+    assert info["set_statistics"]["entries"] == 0
+    # And nothing above the limit is stored afterwards; results stay the same.
+    a, b = _map_views(X)
+    assert a.root is not b.root
+    assert np.array_equal(
+        BhattacharyyaKernel().fit(a).transform(b),
+        BhattacharyyaKernel(cache=False).fit(a).transform(b),
+    )
+    info = cache_info()
+    assert info["derived_roots"]["entries"] == 0 and info["set_statistics"]["entries"] == 0
+    set_cache_limit(512 * 2**20)
+    _fill_all_caches()
+    assert cache_info()["set_statistics"]["entries"] == 1
+
+
+def test_set_statistics_cache_evicts_least_recently_used():
+    store = type(SET_STATISTICS)(max_bytes=3 * 800)
+    roots = [ContactSets.from_list([np.zeros((1, 2))]) for _ in range(4)]
+    for i, root in enumerate(roots[:3]):
+        assert store.put(root, "k", np.zeros(100) + i)
+    assert store.get(roots[0], "k")[0] == 0.0  # roots[0] is now the most recently used
+    assert store.put(roots[3], "k", np.zeros(100))
+    assert store.get(roots[1], "k") is None
+    assert all(store.get(r, "k") is not None for r in (roots[0], roots[2], roots[3]))
+    assert not store.put(roots[0], "big", np.zeros(301))
+    # A computation begun before a clear() does not store its (possibly stale) result.
+    generation = store.generation
+    store.clear()
+    assert not store.put(roots[0], "k", np.zeros(1), generation)
+    assert store.info()["entries"] == 0
+
+
+def test_set_statistics_freed_with_the_dataset():
+    import gc
+    import weakref
+
+    X, _ = _problem()
+    BhattacharyyaKernel().fit_transform(X[np.arange(50)])
+    stats = SET_STATISTICS.get(X, _BH_KEY)
+    assert stats is not None and cache_info()["set_statistics"]["datasets"] == 1
+    stats_ref = weakref.ref(stats[0])
+    del X, stats
+    gc.collect()
+    assert cache_info()["set_statistics"] == {
+        "datasets": 0,
+        "entries": 0,
+        "bytes": 0,
+        "max_bytes": GRAM_CACHE.max_bytes,
+    }
+    assert stats_ref() is None

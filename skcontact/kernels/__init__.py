@@ -2,8 +2,10 @@
 
 All kernels are transformers: ``fit(X)`` remembers the training sets, ``transform(X)``
 returns ``K(X, X_train)`` and ``fit_transform(X)`` the symmetric Gram matrix, ready for
-estimators with ``kernel="precomputed"``. Gram matrices of whole datasets are cached across
-cross-validation folds and calls (:func:`set_cache_limit`, :func:`cache_info`).
+estimators with ``kernel="precomputed"``. Gram matrices of whole datasets, the datasets mapped
+once by set-by-set transformers and the per-dataset set statistics are cached across
+cross-validation folds and calls; :func:`clear_cache`, :func:`set_cache_limit` and
+:func:`cache_info` act on all three (see :mod:`skcontact._cache`).
 """
 
 from ._bhattacharyya import BhattacharyyaKernel, bhattacharyya_kernel

@@ -48,24 +48,21 @@ because values are deterministic per pair, blocking never changes a result.
 from __future__ import annotations
 
 import dataclasses
-import threading
 
 import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils._tags import InputTags
 from sklearn.utils.validation import check_is_fitted
 
+from .._cache import GRAM_CACHE, SET_STATISTICS
 from .._contact_sets import ContactSets, check_contact_sets
 from .._estimator import CachedParamNamesMixin
 from ._blocks import rows_per_block
-from ._cache import GRAM_CACHE
 from ._compose import KernelOperatorsMixin
 from ._engine import take_rows_cols
 from ._gaussian import build_sigma0
 
 __all__ = ["ContactInputTags"]
-
-_ROOT_STATISTICS_LOCK = threading.Lock()
 
 
 def _read_only(stats):
@@ -296,23 +293,21 @@ class _SetKernelBase(KernelOperatorsMixin, TransformerMixin, CachedParamNamesMix
         return out
 
     def _root_statistics(self, root):
-        """``_set_statistics(root)``, kept on the root for the other settings of a search.
+        """``_set_statistics(root)``, kept in the cache layer for the other settings of a search.
 
         Statistics do not depend on the hyperparameters, so a grid search over a dataset
-        computes them once per kernel class, not once per setting. They live on the root
-        object as ``_cache_set_statistics`` (dropped from pickles, freed with the dataset) and
-        are recomputed after :func:`clear_cache`.
+        computes them once per kernel class, not once per setting. They live in
+        :data:`skcontact._cache.SET_STATISTICS`, keyed weakly by the root (freed with the
+        dataset, never written into it nor pickled), and are recomputed after
+        :func:`~skcontact.kernels.clear_cache`.
         """
         key = (type(self).__module__, type(self).__qualname__)
-        generation = GRAM_CACHE.generation
-        with _ROOT_STATISTICS_LOCK:
-            store = root.__dict__.setdefault("_cache_set_statistics", {})
-            kept = store.get(key)
-        if kept is not None and kept[0] == generation:
-            return kept[1]
+        generation = SET_STATISTICS.generation
+        stats = SET_STATISTICS.get(root, key)
+        if stats is not None:
+            return stats
         stats = _read_only(self._set_statistics(root))
-        with _ROOT_STATISTICS_LOCK:
-            store[key] = (generation, stats)
+        SET_STATISTICS.put(root, key, stats, generation)
         return stats
 
     @staticmethod
