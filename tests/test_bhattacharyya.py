@@ -420,6 +420,25 @@ def test_hyperparameter_validation():
         bhattacharyya_kernel([np.zeros((1, 6))], [np.zeros((1, 5))])
 
 
+@pytest.mark.parametrize("n_jobs", ["x", 0, 2.5])
+def test_n_jobs_validated_at_fit_for_small_inputs(n_jobs):
+    # Issue #20 item 5: a bad n_jobs was accepted for small inputs and failed only at about
+    # 700 sets with an internal TypeError; now it is refused at fit whatever the size.
+    X = [np.zeros((2, 6)), np.ones((1, 6))]
+    with pytest.raises((ValueError, TypeError), match="'n_jobs' parameter of BhattacharyyaKernel"):
+        BhattacharyyaKernel(n_jobs=n_jobs).fit(X)
+    with pytest.raises((ValueError, TypeError), match="'n_jobs' parameter"):
+        BhattacharyyaKernel(n_jobs=n_jobs).fit_transform(X)
+    with pytest.raises((ValueError, TypeError), match="'n_jobs' parameter"):
+        BhattacharyyaKernel(n_jobs=n_jobs).pairwise(X)
+    # The plain function validates its arguments too.
+    with pytest.raises((ValueError, TypeError), match="'n_jobs' parameter"):
+        bhattacharyya_kernel(X, n_jobs=n_jobs)
+    with pytest.raises(ValueError, match="reg_covar"):
+        bhattacharyya_kernel(X, reg_covar=-1.0)
+    assert BhattacharyyaKernel(n_jobs=-1).fit_transform(X).shape == (2, 2)
+
+
 def test_sigma0_structures_and_grids():
     assert_allclose(build_sigma0(6, 0.1, 2.0), [0.01] * 3 + [4.0] * 3)
     assert_allclose(build_sigma0(2, 0.1, 2.0), [0.01, 0.01])

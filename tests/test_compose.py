@@ -13,7 +13,15 @@ from sklearn.pipeline import make_pipeline
 from sklearn.utils import _safe_indexing
 
 from skcontact import ContactSets
-from skcontact.kernels import BhattacharyyaKernel, clear_cache
+from skcontact._estimator import ContactTags, get_contact_tags
+from skcontact.kernels import (
+    BagOfContacts,
+    BhattacharyyaKernel,
+    ExpChi2Kernel,
+    NormalizedExpectedLikelihoodKernel,
+    cache_info,
+    clear_cache,
+)
 from skcontact.kernels._channels import (
     ChannelKernel,
     MultiChannelContactSets,
@@ -194,12 +202,16 @@ def test_operators_build_the_composites():
 
 def test_bad_parts_and_weights():
     X = _sets(5)
-    with pytest.raises(ValueError, match="non-negative"):
+    with pytest.raises(ValueError, match=r"'weight' parameter .* range \[0.0, inf\)"):
         ScaledKernel(BhattacharyyaKernel(), weight=-1.0).fit(X)
-    with pytest.raises(ValueError, match="non-negative"):
+    with pytest.raises(ValueError, match=r"'weight' parameter .* range \[0.0, inf\)"):
+        ScaledKernel(BhattacharyyaKernel(), weight=-1.0).fit_transform(X)
+    with pytest.raises(ValueError, match=r"'value' parameter .* range \[0.0, inf\)"):
         ConstantKernel(-0.1).fit(X)
-    with pytest.raises(TypeError, match="kernel transformer"):
+    with pytest.raises(TypeError, match="'k2' parameter .* implementing 'fit' and 'transform'"):
         ProductKernel(BhattacharyyaKernel(), "rbf").fit(X)
+    with pytest.raises(TypeError, match="'k2' parameter .* implementing 'fit' and 'transform'"):
+        ProductKernel(BhattacharyyaKernel(), "rbf").fit_transform(X)
     with pytest.raises(TypeError, match="class"):
         SumKernel(BhattacharyyaKernel, BhattacharyyaKernel()).fit_transform(X)
     with pytest.raises(ValueError, match="5 features"):
@@ -428,3 +440,98 @@ def test_channel_kernel_validation():
     k = ChannelKernel([("hand", BhattacharyyaKernel())]).fit(X)
     with pytest.raises(ValueError, match="no channel 'hand'"):
         k.transform({"table": X["table"]})
+
+
+# ----------------------------------------------------------------------------- declared tags
+def _set_kernels():
+    return [
+        BhattacharyyaKernel(sigma_p=0.05, sigma_n=0.3),
+        NormalizedExpectedLikelihoodKernel(sigma_p=0.05, sigma_n=0.3),
+        ContactCountKernel(gamma=0.7),
+        ContactMomentsKernel(gamma=0.4),
+        ContactMomentsKernel(gamma=0.4, standardize=False),
+        ConstantKernel(0.3),
+        ProductKernel(BhattacharyyaKernel(sigma_p=0.05), ContactCountKernel()),
+        SumKernel(ContactCountKernel(), ScaledKernel(BhattacharyyaKernel(), weight=2.0)),
+    ]
+
+
+def test_declared_tags():
+    exact = ContactTags(set_kernel=True, exact_pairs=True)
+    for kernel in (
+        BhattacharyyaKernel(),
+        NormalizedExpectedLikelihoodKernel(),
+        ContactCountKernel(),
+        ContactMomentsKernel(standardize=False),
+        ConstantKernel(),
+        BhattacharyyaKernel() * ContactCountKernel(),
+        BhattacharyyaKernel() + 2.0 * ContactCountKernel(),
+        ChannelKernel([("hand", BhattacharyyaKernel()), ("table", "drop")]),
+    ):
+        assert get_contact_tags(kernel) == exact, kernel
+    moments = ContactTags(set_kernel=True, exact_pairs=False)
+    assert get_contact_tags(ContactMomentsKernel()) == moments
+    assert get_contact_tags(BhattacharyyaKernel() * ContactMomentsKernel()) == moments
+    # A part that declares nothing makes the combination no set kernel.
+    from sklearn.preprocessing import FunctionTransformer
+
+    assert get_contact_tags(BhattacharyyaKernel() * FunctionTransformer()) == ContactTags()
+    assert get_contact_tags(BagOfContacts()) == ContactTags()
+    assert get_contact_tags(BagOfContacts(dictionary=np.zeros((2, 6)))) == ContactTags(rowwise=True)
+    assert get_contact_tags(ExpChi2Kernel()) == ContactTags(feature_kernel=True)
+    # The private hooks are gone: the tags are the one declaration.
+    assert not hasattr(BagOfContacts(), "_skcontact_rowwise")
+    assert not hasattr(ExpChi2Kernel(), "_skcontact_feature_kernel")
+
+
+@pytest.mark.parametrize("kernel", _set_kernels(), ids=lambda k: type(k).__name__)
+def test_exact_pairs_tag_means_folds_are_slices(kernel):
+    # exact_pairs=True promises fit(X[a]).transform(X[b]) == fit_transform(X)[b][:, a].
+    X = _copy(_sets(3, n=14, min_n=1))
+    a, b = np.arange(0, 9), np.arange(5, 14)
+    full = clone(kernel).fit_transform(_copy(X))
+    fold = clone(kernel).fit(X[a]).transform(X[b])
+    sliced = full[np.ix_(b, a)]
+    if get_contact_tags(kernel).exact_pairs:
+        np.testing.assert_array_equal(fold, sliced)
+    else:
+        assert not np.array_equal(fold, sliced)
+
+
+# ----------------------------------------------------------------------------- pairwise
+@pytest.mark.parametrize("kernel", _set_kernels()[:5], ids=lambda k: type(k).__name__)
+def test_pairwise_equals_fit_transform_without_state_or_cache(kernel):
+    X = _sets(4, n=10)  # contains empty sets
+    Y = _sets(5, n=7, min_n=1)
+    assert (X.counts == 0).any()
+    clear_cache()
+    probe = clone(kernel)
+    state = dict(vars(probe))
+    got = [probe.pairwise(X, Y), probe.pairwise(Y), probe.pairwise(X[2:8], X)]
+    assert vars(probe) == state  # nothing fitted, nothing cached on the kernel
+    info = cache_info()
+    assert info["entries"] == 0 and info["misses"] == 0
+    assert info["set_statistics"]["entries"] == 0
+    np.testing.assert_array_equal(got[0], clone(kernel).fit(Y).transform(X))
+    np.testing.assert_array_equal(got[1], clone(kernel).fit_transform(Y))
+    np.testing.assert_array_equal(got[2], clone(kernel).fit(X).transform(X[2:8]))
+    # Empty inputs, as transform: an empty (0, n) result; mismatched widths are refused.
+    assert probe.pairwise(X[:0], Y).shape == (0, len(Y))
+    assert probe.pairwise(X, Y[:0]).shape == (len(X), 0)
+    with pytest.raises(ValueError, match="features"):
+        probe.pairwise(X, [np.zeros((1, 5))])
+    with pytest.raises(ValueError, match="sample 1"):
+        probe.pairwise([np.zeros((1, 6)), np.full((1, 6), np.nan)])
+
+
+def test_pairwise_dtype_and_parameter_validation():
+    X, Y = _sets(6, n=9), _sets(7, n=5, min_n=1)
+    for cls in (BhattacharyyaKernel, NormalizedExpectedLikelihoodKernel):
+        k = cls(sigma_p=0.05, dtype=np.float32)
+        K = k.pairwise(X, Y)
+        assert K.dtype == np.float32
+        np.testing.assert_array_equal(K, cls(sigma_p=0.05).pairwise(X, Y).astype(np.float32))
+        with pytest.raises(ValueError, match="'sigma_p' parameter"):
+            cls(sigma_p=-1.0).pairwise(X, Y)
+    with pytest.raises(ValueError, match="'gamma' parameter"):
+        ContactCountKernel(gamma=np.inf).pairwise(X)

@@ -48,21 +48,46 @@ because values are deterministic per pair, blocking never changes a result.
 from __future__ import annotations
 
 import dataclasses
+import numbers
+from typing import ClassVar
 
 import numpy as np
-from sklearn.base import BaseEstimator, TransformerMixin
+from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
+from sklearn.utils._param_validation import Interval
 from sklearn.utils._tags import InputTags
 from sklearn.utils.validation import check_is_fitted
 
 from .._cache import GRAM_CACHE, SET_STATISTICS
 from .._contact_sets import ContactSets, check_contact_sets
-from .._estimator import CachedParamNamesMixin
+from .._estimator import CachedParamNamesMixin, ContactTags
 from ._blocks import rows_per_block
 from ._compose import KernelOperatorsMixin
 from ._engine import take_rows_cols
 from ._gaussian import build_sigma0
 
 __all__ = ["ContactInputTags"]
+
+# Parameters that every set kernel of the library validates alike (scikit-learn's convention:
+# checked at fit, whatever the input size). Standard deviations and variances are finite.
+_NONNEGATIVE = Interval(numbers.Real, 0, np.inf, closed="left")
+N_JOBS_CONSTRAINT = [
+    Interval(numbers.Integral, None, -1, closed="right"),
+    Interval(numbers.Integral, 1, None, closed="left"),
+    None,
+]
+SIGMA0_CONSTRAINTS = {
+    "sigma_p": [_NONNEGATIVE],
+    "sigma_n": [_NONNEGATIVE],
+    "sigma0": ["array-like", _NONNEGATIVE, None],
+    "n_position_dims": [Interval(numbers.Integral, 0, None, closed="left")],
+}
+COMMON_CONSTRAINTS = {
+    "n_jobs": N_JOBS_CONSTRAINT,
+    "cache": ["boolean"],
+    # Resolved (and refused unless float64 or float32) by _output_dtype, which accepts every
+    # spelling numpy does (np.float32, "float32", np.dtype("float32")).
+    "dtype": "no_validation",
+}
 
 
 def _read_only(stats):
@@ -123,6 +148,9 @@ class _SetKernelBase(KernelOperatorsMixin, TransformerMixin, CachedParamNamesMix
         Number of features per contact ``d``.
     """
 
+    # Subclasses extend this with their own parameters (see SIGMA0_CONSTRAINTS).
+    _parameter_constraints: ClassVar[dict] = dict(COMMON_CONSTRAINTS)
+
     # ------------------------------------------------------------------ subclass hooks
     def _set_statistics(self, X):
         raise TypeError(f"{type(self).__name__} must implement _set_statistics.")
@@ -174,6 +202,7 @@ class _SetKernelBase(KernelOperatorsMixin, TransformerMixin, CachedParamNamesMix
         self._cache_fit_statistics = value
 
     # ------------------------------------------------------------------ estimator API
+    @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
         """Remember the training sets and their statistics.
 
@@ -242,10 +271,76 @@ class _SetKernelBase(KernelOperatorsMixin, TransformerMixin, CachedParamNamesMix
         self.fit(X, y)
         return self._kernel_matrix(self.X_fit_, symmetric=True)
 
+    def pairwise(self, X, Y=None):
+        """Kernel values ``K(X, Y)`` with the current hyperparameters (no fit, no cache).
+
+        Equal, bit for bit, to ``clone(self).fit(Y).transform(X)`` (``fit_transform(X)`` when
+        ``Y`` is None), without storing anything on the kernel or in the caches. Kernels whose
+        values depend on the training sets (e.g. a standardisation fitted on them) take them
+        from ``Y``.
+
+        Parameters
+        ----------
+        X : ContactSets, list of (n_i, d) arrays, or NaN-padded (n_samples, max_n, d) array
+            Left contact sets.
+        Y : same types as X, default=None
+            Right contact sets (the "training" side); ``None`` means ``X`` (the symmetric
+            Gram matrix).
+
+        Returns
+        -------
+        K : ndarray of shape (n_samples_X, n_samples_Y)
+            ``K[a, b] = k(X[a], Y[b])``, in the kernel's ``dtype``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from skcontact.kernels import BhattacharyyaKernel
+        >>> X = [np.zeros((1, 2)), np.array([[0.0, 0.0], [1.0, 0.0]])]
+        >>> BhattacharyyaKernel(sigma0=[1.0, 1.0]).pairwise(X).round(3)
+        array([[1.  , 0.97],
+               [0.97, 1.  ]])
+        """
+        self._validate_params()
+        X = check_contact_sets(X)
+        if Y is None:
+            Y_sets = X
+        else:
+            Y_sets = check_contact_sets(Y, n_features=X.n_features if len(X) else None, name="Y")
+        dtype = self._output_dtype()
+        if len(X) == 0 or len(Y_sets) == 0:
+            return np.empty((len(X), len(Y_sets)), dtype=dtype)
+        if Y_sets.n_features != X.n_features:
+            raise ValueError(
+                f"Y has contacts with {Y_sets.n_features} features, X with {X.n_features}; "
+                "they must agree."
+            )
+        stats_Y = self._set_statistics(Y_sets)
+        params = self._pairwise_params(stats_Y, X.n_features)
+        stats_X = stats_Y if Y is None else self._set_statistics(X)
+        return self._gram_with(stats_X, None if Y is None else stats_Y, params, dtype)
+
+    def _pairwise_params(self, stats_Y, d):
+        """The ``_effective_params`` a fit on the sets of ``stats_Y`` would give."""
+        return self._effective_params(d)
+
+    def __skcontact_tags__(self):
+        """Declared behaviour: a set kernel, exact per pair when ``_exact_pairs`` says so.
+
+        Returns
+        -------
+        tags : ContactTags
+            ``set_kernel=True`` and ``exact_pairs``.
+        """
+        return ContactTags(set_kernel=True, exact_pairs=bool(self._exact_pairs))
+
     # ------------------------------------------------------------------ computation
     def _gram(self, stats_X, stats_Y, dtype):
+        """``_compute_gram`` with the fitted parameters in ``dtype``."""
+        return self._gram_with(stats_X, stats_Y, self.effective_params_, dtype)
+
+    def _gram_with(self, stats_X, stats_Y, params, dtype):
         """``_compute_gram`` in ``dtype`` (natively, or computed in float64 and cast)."""
-        params = self.effective_params_
         if self._native_dtype:
             return self._compute_gram(stats_X, stats_Y, params, n_jobs=self.n_jobs, dtype=dtype)
         K = self._compute_gram(stats_X, stats_Y, params, n_jobs=self.n_jobs)

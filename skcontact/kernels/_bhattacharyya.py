@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import numbers
+from typing import ClassVar
 
 import numpy as np
+from sklearn.utils._param_validation import Interval
 
 from .._contact_sets import check_contact_sets
-from ._base import _SetKernelBase
+from ._base import COMMON_CONSTRAINTS, SIGMA0_CONSTRAINTS, _SetKernelBase
 from ._engine import gram, prepare_stats
 from ._gaussian import set_moments
 
@@ -15,6 +17,8 @@ __all__ = ["BhattacharyyaKernel", "bhattacharyya_kernel"]
 
 
 def _check_reg_covar(reg_covar):
+    # The GP kernels (skcontact.gaussian_process) are not estimators and validate their
+    # reg_covar with this; the kernel transformers use _parameter_constraints.
     if isinstance(reg_covar, bool) or not isinstance(reg_covar, numbers.Real):
         raise TypeError(f"reg_covar must be a real number, got {type(reg_covar).__name__}.")
     reg = float(reg_covar)
@@ -141,6 +145,12 @@ class BhattacharyyaKernel(_SetKernelBase):
     (1, 3)
     """
 
+    _parameter_constraints: ClassVar[dict] = {
+        **SIGMA0_CONSTRAINTS,
+        "reg_covar": [Interval(numbers.Real, 0, np.inf, closed="left")],
+        **COMMON_CONSTRAINTS,
+    }
+
     def __init__(
         self,
         sigma_p=0.01,
@@ -167,7 +177,7 @@ class BhattacharyyaKernel(_SetKernelBase):
         return set_moments(X)
 
     def _effective_params(self, d):
-        diag = self._sigma0_diag(d) + _check_reg_covar(self.reg_covar)
+        diag = self._sigma0_diag(d) + float(self.reg_covar)
         return ("bhattacharyya", int(d), tuple(float(v) for v in diag))
 
     def _compute_gram(self, stats_X, stats_Y, params, *, n_jobs, dtype=np.float64):
@@ -242,6 +252,7 @@ def bhattacharyya_kernel(
         cache=False,
         dtype=dtype,
     )
+    est._validate_params()
     params = est._effective_params(X.n_features)
     dtype = est._output_dtype()
     stats_X = est._set_statistics(X)

@@ -14,7 +14,7 @@ from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, check_random_state, validate_data
 
 from .._contact_sets import check_contact_sets
-from .._estimator import CachedParamNamesMixin
+from .._estimator import CachedParamNamesMixin, ContactTags
 from ._gaussian import build_sigma0
 
 __all__ = ["BagOfContacts", "ExpChi2Kernel", "soft_assignment"]
@@ -321,10 +321,18 @@ class BagOfContacts(TransformerMixin, CachedParamNamesMixin, BaseEstimator):
             out[:, -1] = 1.0
         return out
 
-    def _skcontact_rowwise(self):
-        # With a given dictionary, a set's features do not depend on the rows seen in fit,
-        # so a grid search may compute them once for all folds (skcontact.model_selection).
-        return self.dictionary is not None
+    def __skcontact_tags__(self):
+        """Declared behaviour: row-wise when the dictionary is given.
+
+        With a given dictionary, a set's features do not depend on the rows seen in fit, so
+        a grid search may compute them once for all folds (skcontact.model_selection).
+
+        Returns
+        -------
+        tags : ContactTags
+            ``rowwise=(dictionary is not None)``.
+        """
+        return ContactTags(rowwise=self.dictionary is not None)
 
     def get_feature_names_out(self, input_features=None):
         """Names of the output features.
@@ -442,10 +450,19 @@ class ExpChi2Kernel(TransformerMixin, CachedParamNamesMixin, BaseEstimator):
         self.X_fit_ = X
         return self
 
-    def _skcontact_feature_kernel(self):
-        # Values depend only on the pair of feature rows (scikit-learn's chi2 kernel loops over
-        # pairs), so a grid search may compute one Gram matrix and slice it for every fold.
-        return True
+    def __skcontact_tags__(self):
+        """Declared behaviour: a kernel on feature rows, exact per pair.
+
+        Values depend only on the pair of feature rows (scikit-learn's chi2 kernel loops
+        over pairs), so a grid search may compute one Gram matrix and slice it for every
+        fold.
+
+        Returns
+        -------
+        tags : ContactTags
+            ``feature_kernel=True``.
+        """
+        return ContactTags(feature_kernel=True)
 
     def transform(self, X):
         """Gram rows against the training features.

@@ -15,16 +15,18 @@ from __future__ import annotations
 import numbers
 from collections.abc import Mapping
 from types import MappingProxyType
+from typing import ClassVar
 
 import numpy as np
-from sklearn.base import TransformerMixin, clone
+from sklearn.base import TransformerMixin, _fit_context, clone
 from sklearn.utils import Bunch
+from sklearn.utils._param_validation import StrOptions
 from sklearn.utils.metaestimators import _BaseComposition
 from sklearn.utils.validation import check_is_fitted
 
 from .._contact_sets import ContactSets, _SampleRows, check_contact_sets
 from .._estimator import CachedParamNamesMixin
-from ._compose import KernelOperatorsMixin, _check_part
+from ._compose import KernelOperatorsMixin, _check_part, combined_contact_tags
 
 __all__ = ["ChannelKernel", "MultiChannelContactSets", "check_multichannel_contact_sets"]
 
@@ -273,7 +275,7 @@ class ChannelKernel(
     --------
     >>> import numpy as np
     >>> from skcontact.kernels import BhattacharyyaKernel
-    >>> from skcontact.kernels._channels import ChannelKernel, MultiChannelContactSets
+    >>> from skcontact.kernels import ChannelKernel, MultiChannelContactSets
     >>> rng = np.random.default_rng(0)
     >>> X = MultiChannelContactSets({
     ...     "hand": [rng.normal(size=(n, 6)) for n in (2, 3, 4)],
@@ -290,9 +292,31 @@ class ChannelKernel(
     0.5
     """
 
+    _parameter_constraints: ClassVar[dict] = {
+        "kernels": [list, tuple],
+        "combine": [StrOptions({"product", "sum"})],
+    }
+
     def __init__(self, kernels, combine="product"):
         self.kernels = kernels
         self.combine = combine
+
+    def __skcontact_tags__(self):
+        """Declared behaviour: combined from the channels' kernels that are not dropped.
+
+        Returns
+        -------
+        tags : ContactTags
+            A set kernel, exact per pair, when every kernel is (see
+            :func:`~skcontact.kernels._compose.combined_contact_tags`).
+        """
+        kernels = self.kernels if isinstance(self.kernels, list | tuple) else []
+        parts = [
+            item[1]
+            for item in kernels
+            if isinstance(item, tuple) and len(item) == 2 and not isinstance(item[1], str)
+        ]
+        return combined_contact_tags(parts)
 
     # ------------------------------------------------------------------ parameters
     def get_params(self, deep=True):
@@ -332,8 +356,10 @@ class ChannelKernel(
         return Bunch(**dict(self.kernels))
 
     def _validate(self):
+        # The types of kernels and combine are checked by _parameter_constraints; what is
+        # left is the structure of the list.
         kernels = self.kernels
-        if not isinstance(kernels, list | tuple) or not kernels:
+        if not kernels:
             raise TypeError(
                 "kernels must be a non-empty list of (channel name, kernel) tuples, got "
                 f"{kernels!r}."
@@ -353,11 +379,10 @@ class ChannelKernel(
             active.append((name, kernel))
         if not active:
             raise ValueError("Every channel is dropped; at least one kernel must remain.")
-        if self.combine not in ("product", "sum"):
-            raise ValueError(f"combine must be 'product' or 'sum', got {self.combine!r}.")
         return active
 
     # ------------------------------------------------------------------ estimator API
+    @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
         """Fit a clone of every channel's kernel on that channel of ``X``.
 
@@ -425,6 +450,7 @@ class ChannelKernel(
         K : ndarray of shape (n_samples, n_samples)
             Product or sum of the channel Gram matrices.
         """
+        self._validate_params()
         active = self._validate()
         X = check_multichannel_contact_sets(X, names=[n for n, _ in active])
         fitted, mats = [], []

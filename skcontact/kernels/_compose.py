@@ -19,13 +19,15 @@ operators ``k1 * k2``, ``k1 + k2``, ``2.0 * k1`` and ``k1 + 0.5``.
 from __future__ import annotations
 
 import numbers
+from typing import ClassVar
 
 import numpy as np
-from sklearn.base import BaseEstimator, TransformerMixin, clone
+from sklearn.base import BaseEstimator, TransformerMixin, _fit_context, clone
 from sklearn.utils import get_tags
+from sklearn.utils._param_validation import HasMethods, Interval
 from sklearn.utils.validation import _num_samples, check_is_fitted
 
-from .._estimator import CachedParamNamesMixin
+from .._estimator import CachedParamNamesMixin, ContactTags, get_contact_tags, is_kernel
 
 __all__ = [
     "ConstantKernel",
@@ -40,34 +42,34 @@ def _is_scalar(value):
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
-def _is_kernel(value):
-    return (
-        not isinstance(value, type)
-        and callable(getattr(value, "fit", None))
-        and callable(getattr(value, "transform", None))
-    )
-
-
-def _check_weight(value, name):
-    if not _is_scalar(value):
-        raise TypeError(f"{name} must be a real number, got {type(value).__name__}.")
-    value = float(value)
-    if not np.isfinite(value) or value < 0:
-        raise ValueError(
-            f"{name} must be finite and non-negative (a negative weight would break positive "
-            f"semi-definiteness); got {value}."
-        )
-    return value
+# A finite, non-negative weight or constant (a negative one would break positive
+# semi-definiteness).
+_WEIGHT = [Interval(numbers.Real, 0, np.inf, closed="left")]
+_KERNEL = [HasMethods(["fit", "transform"])]
 
 
 def _check_part(kernel, name):
+    # HasMethods accepts a class with fit/transform too; refuse it with a clear message.
     if isinstance(kernel, type):
         raise TypeError(f"{name} must be a kernel instance, got the class {kernel.__name__}.")
-    if not _is_kernel(kernel):
+    if not is_kernel(kernel):
         raise TypeError(
             f"{name} must be a kernel transformer with fit(X) and transform(X) returning Gram "
             f"rows; got {type(kernel).__name__}."
         )
+
+
+def combined_contact_tags(parts):
+    """The :class:`~skcontact._estimator.ContactTags` of a combination of kernels.
+
+    A product, sum or scaling of kernels is a set kernel, exact per pair, when every part
+    is: its values are elementwise combinations of the parts' values.
+    """
+    tags = [get_contact_tags(part) for part in parts]
+    set_kernel = bool(tags) and all(t.set_kernel for t in tags)
+    return ContactTags(
+        set_kernel=set_kernel, exact_pairs=set_kernel and all(t.exact_pairs for t in tags)
+    )
 
 
 def _fit_gram(kernel, X):
@@ -108,7 +110,7 @@ class KernelOperatorsMixin:
     Examples
     --------
     >>> from skcontact.kernels import BhattacharyyaKernel
-    >>> from skcontact.kernels._count import ContactCountKernel
+    >>> from skcontact.kernels import ContactCountKernel
     >>> k = 2.0 * ContactCountKernel(gamma=0.5) * BhattacharyyaKernel(sigma_p=0.02)
     >>> type(k).__name__, k.get_params()["k1__weight"], k.get_params()["k2__sigma_p"]
     ('ProductKernel', 2.0, 0.02)
@@ -117,21 +119,21 @@ class KernelOperatorsMixin:
     def __mul__(self, other):
         if _is_scalar(other):
             return ScaledKernel(self, weight=other)
-        if _is_kernel(other):
+        if is_kernel(other):
             return ProductKernel(self, other)
         return NotImplemented
 
     def __rmul__(self, other):
         if _is_scalar(other):
             return ScaledKernel(self, weight=other)
-        if _is_kernel(other):
+        if is_kernel(other):
             return ProductKernel(other, self)
         return NotImplemented
 
     def __add__(self, other):
         if _is_scalar(other):
             return SumKernel(self, ConstantKernel(value=other))
-        if _is_kernel(other):
+        if is_kernel(other):
             return SumKernel(self, other)
         return NotImplemented
 
@@ -140,7 +142,7 @@ class KernelOperatorsMixin:
             if other == 0:
                 return self
             return SumKernel(ConstantKernel(value=other), self)
-        if _is_kernel(other):
+        if is_kernel(other):
             return SumKernel(other, self)
         return NotImplemented
 
@@ -166,14 +168,27 @@ class ConstantKernel(KernelOperatorsMixin, TransformerMixin, CachedParamNamesMix
     Examples
     --------
     >>> import numpy as np
-    >>> from skcontact.kernels._compose import ConstantKernel
+    >>> from skcontact.kernels import ConstantKernel
     >>> ConstantKernel(0.5).fit([np.zeros((1, 3))] * 2).transform([np.zeros((2, 3))])
     array([[0.5, 0.5]])
     """
 
+    _parameter_constraints: ClassVar[dict] = {"value": _WEIGHT}
+
     def __init__(self, value=1.0):
         self.value = value
 
+    def __skcontact_tags__(self):
+        """Declared behaviour: a kernel, exact per pair (every value is ``value``).
+
+        Returns
+        -------
+        tags : ContactTags
+            ``set_kernel=True``, ``exact_pairs=True``.
+        """
+        return ContactTags(set_kernel=True, exact_pairs=True)
+
+    @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
         """Remember the number of training samples.
 
@@ -189,7 +204,7 @@ class ConstantKernel(KernelOperatorsMixin, TransformerMixin, CachedParamNamesMix
         self : ConstantKernel
             The fitted kernel.
         """
-        self.value_ = _check_weight(self.value, "value")
+        self.value_ = float(self.value)
         self.n_fit_ = _num_samples(X)
         return self
 
@@ -238,13 +253,26 @@ class _BinaryKernelOperator(
 ):
     """Shared fit / transform of :class:`ProductKernel` and :class:`SumKernel`."""
 
+    _parameter_constraints: ClassVar[dict] = {"k1": _KERNEL, "k2": _KERNEL}
+
     def __init__(self, k1, k2):
         self.k1 = k1
         self.k2 = k2
 
+    def __skcontact_tags__(self):
+        """Declared behaviour: combined from the parts' (see :func:`combined_contact_tags`).
+
+        Returns
+        -------
+        tags : ContactTags
+            A set kernel, exact per pair, when both parts are.
+        """
+        return combined_contact_tags([self.k1, self.k2])
+
     def _combine(self, K1, K2):
         raise TypeError(f"{type(self).__name__} must implement _combine.")
 
+    @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
         """Fit clones of both parts on ``X``.
 
@@ -300,6 +328,7 @@ class _BinaryKernelOperator(
         K : ndarray of shape (n_samples, n_samples)
             The combined Gram matrix.
         """
+        self._validate_params()
         _check_part(self.k1, "k1")
         _check_part(self.k2, "k2")
         k1 = clone(self.k1, safe=False)
@@ -350,8 +379,8 @@ class ProductKernel(_BinaryKernelOperator):
     --------
     >>> import numpy as np
     >>> from skcontact.kernels import BhattacharyyaKernel
-    >>> from skcontact.kernels._compose import ProductKernel
-    >>> from skcontact.kernels._count import ContactCountKernel
+    >>> from skcontact.kernels import ProductKernel
+    >>> from skcontact.kernels import ContactCountKernel
     >>> rng = np.random.default_rng(0)
     >>> X = [rng.normal(size=(n, 6)) for n in (2, 5, 3)]
     >>> k = ProductKernel(BhattacharyyaKernel(sigma_p=0.5), ContactCountKernel(gamma=2.0))
@@ -392,7 +421,7 @@ class SumKernel(_BinaryKernelOperator):
     --------
     >>> import numpy as np
     >>> from skcontact.kernels import BhattacharyyaKernel
-    >>> from skcontact.kernels._compose import ScaledKernel, SumKernel
+    >>> from skcontact.kernels import ScaledKernel, SumKernel
     >>> X = [np.zeros((1, 3)), np.ones((2, 3))]
     >>> k = SumKernel(BhattacharyyaKernel(), ScaledKernel(BhattacharyyaKernel(), weight=0.5))
     >>> k.fit_transform(X).diagonal()
@@ -422,16 +451,29 @@ class ScaledKernel(KernelOperatorsMixin, TransformerMixin, CachedParamNamesMixin
     --------
     >>> import numpy as np
     >>> from skcontact.kernels import BhattacharyyaKernel
-    >>> from skcontact.kernels._compose import ScaledKernel
+    >>> from skcontact.kernels import ScaledKernel
     >>> k = ScaledKernel(BhattacharyyaKernel(), weight=3.0)
     >>> k.fit_transform([np.zeros((1, 3)), np.ones((1, 3))]).diagonal()
     array([3., 3.])
     """
 
+    _parameter_constraints: ClassVar[dict] = {"kernel": _KERNEL, "weight": _WEIGHT}
+
     def __init__(self, kernel, weight=1.0):
         self.kernel = kernel
         self.weight = weight
 
+    def __skcontact_tags__(self):
+        """Declared behaviour: the scaled kernel's (see :func:`combined_contact_tags`).
+
+        Returns
+        -------
+        tags : ContactTags
+            A set kernel, exact per pair, when ``kernel`` is.
+        """
+        return combined_contact_tags([self.kernel])
+
+    @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
         """Fit a clone of ``kernel`` on ``X``.
 
@@ -448,7 +490,7 @@ class ScaledKernel(KernelOperatorsMixin, TransformerMixin, CachedParamNamesMixin
             The fitted kernel.
         """
         _check_part(self.kernel, "kernel")
-        self.weight_ = _check_weight(self.weight, "weight")
+        self.weight_ = float(self.weight)
         self.kernel_ = clone(self.kernel, safe=False).fit(X)
         return self
 
@@ -483,8 +525,9 @@ class ScaledKernel(KernelOperatorsMixin, TransformerMixin, CachedParamNamesMixin
         K : ndarray of shape (n_samples, n_samples)
             ``weight * K0(X, X)``.
         """
+        self._validate_params()
         _check_part(self.kernel, "kernel")
-        weight = _check_weight(self.weight, "weight")
+        weight = float(self.weight)
         kernel = clone(self.kernel, safe=False)
         K = _fit_gram(kernel, X)
         self.weight_, self.kernel_ = weight, kernel

@@ -3,21 +3,25 @@
 from __future__ import annotations
 
 import numbers
+from typing import ClassVar
 
 import numpy as np
+from sklearn.base import _fit_context
+from sklearn.utils._param_validation import Interval
 
-from ._base import _SetKernelBase
+from .._estimator import ContactTags
+from ._base import N_JOBS_CONSTRAINT, _SetKernelBase
+from ._gaussian import set_moments
 
 __all__ = ["ContactCountKernel", "ContactMomentsKernel"]
 
 
-def _check_gamma(gamma):
-    if isinstance(gamma, bool) or not isinstance(gamma, numbers.Real):
-        raise TypeError(f"gamma must be a real number, got {type(gamma).__name__}.")
-    gamma = float(gamma)
-    if not np.isfinite(gamma) or gamma < 0:
-        raise ValueError(f"gamma must be finite and non-negative, got {gamma}.")
-    return gamma
+# Both kernels take a finite, non-negative gamma; n_jobs and cache as every set kernel.
+_CONSTRAINTS = {
+    "gamma": [Interval(numbers.Real, 0, np.inf, closed="left")],
+    "n_jobs": N_JOBS_CONSTRAINT,
+    "cache": ["boolean"],
+}
 
 
 class ContactCountKernel(_SetKernelBase):
@@ -60,13 +64,15 @@ class ContactCountKernel(_SetKernelBase):
     Examples
     --------
     >>> import numpy as np
-    >>> from skcontact.kernels._count import ContactCountKernel
+    >>> from skcontact.kernels import ContactCountKernel
     >>> X = [np.zeros((n, 3)) for n in (0, 1, 3)]
     >>> ContactCountKernel(gamma=1.0).fit_transform(X).round(3)
     array([[1.   , 0.619, 0.146],
            [0.619, 1.   , 0.619],
            [0.146, 0.619, 1.   ]])
     """
+
+    _parameter_constraints: ClassVar[dict] = dict(_CONSTRAINTS)
 
     def __init__(self, gamma=1.0, n_jobs=None, cache=True):
         self.gamma = gamma
@@ -77,7 +83,7 @@ class ContactCountKernel(_SetKernelBase):
         return np.log1p(X.counts.astype(np.float64))
 
     def _effective_params(self, d):
-        return ("contact_count", _check_gamma(self.gamma))
+        return ("contact_count", float(self.gamma))
 
     def _compute_gram(self, stats_X, stats_Y, params, *, n_jobs):
         gamma = params[1]
@@ -129,13 +135,15 @@ class ContactMomentsKernel(_SetKernelBase):
     Examples
     --------
     >>> import numpy as np
-    >>> from skcontact.kernels._count import ContactMomentsKernel
+    >>> from skcontact.kernels import ContactMomentsKernel
     >>> rng = np.random.default_rng(0)
     >>> X = [rng.normal(size=(n, 3)) for n in (1, 4, 6)]
     >>> K = ContactMomentsKernel(gamma=0.5).fit_transform(X)
     >>> K.shape, bool(np.all(np.diag(K) == 1.0))
     ((3, 3), True)
     """
+
+    _parameter_constraints: ClassVar[dict] = {**_CONSTRAINTS, "standardize": ["boolean"]}
 
     def __init__(self, gamma=1.0, standardize=True, n_jobs=None, cache=True):
         self.gamma = gamma
@@ -144,8 +152,6 @@ class ContactMomentsKernel(_SetKernelBase):
         self.cache = cache
 
     def _set_statistics(self, X):
-        from ._gaussian import set_moments
-
         means, covs, counts = set_moments(X)
         d = X.n_features
         iu = np.triu_indices(d)
@@ -156,8 +162,41 @@ class ContactMomentsKernel(_SetKernelBase):
         return out
 
     def _effective_params(self, d):
-        return ("contact_moments", _check_gamma(self.gamma))
+        return ("contact_moments", float(self.gamma))
 
+    def _scaling(self, F):
+        """Mean and scale of the moments ``F`` of the training sets (see ``standardize``)."""
+        if self.standardize:
+            mean = F.mean(axis=0)
+            scale = F.std(axis=0)
+            scale[~(scale > 1e-12 * (1.0 + np.abs(mean)))] = 1.0
+        else:
+            mean, scale = np.zeros(F.shape[1]), np.ones(F.shape[1])
+        return mean, scale
+
+    def _pairwise_params(self, stats_Y, d):
+        mean, scale = self._scaling(stats_Y)
+        return (
+            *self._effective_params(d),
+            tuple(float(v) for v in mean),
+            tuple(float(v) for v in scale),
+        )
+
+    def __skcontact_tags__(self):
+        """Declared behaviour: exact per pair only without the fitted standardisation.
+
+        With ``standardize=True`` the values depend on the training sets (their moments'
+        mean and spread), so ``fit(X[a]).transform(X[b])`` is not a slice of the Gram matrix
+        of ``X``; the Gram cache still applies (its key includes the fitted scaling).
+
+        Returns
+        -------
+        tags : ContactTags
+            ``set_kernel=True``, ``exact_pairs=not standardize``.
+        """
+        return ContactTags(set_kernel=True, exact_pairs=not self.standardize)
+
+    @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
         """Remember the training sets and fit the standardisation of their moments.
 
@@ -174,13 +213,7 @@ class ContactMomentsKernel(_SetKernelBase):
             The fitted kernel.
         """
         super().fit(X, y)
-        F = self.fit_statistics_
-        if self.standardize:
-            mean = F.mean(axis=0)
-            scale = F.std(axis=0)
-            scale[~(scale > 1e-12 * (1.0 + np.abs(mean)))] = 1.0
-        else:
-            mean, scale = np.zeros(F.shape[1]), np.ones(F.shape[1])
+        mean, scale = self._scaling(self.fit_statistics_)
         self.feature_mean_, self.feature_scale_ = mean, scale
         self.effective_params_ = (
             *self.effective_params_,

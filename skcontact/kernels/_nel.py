@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import numbers
+from typing import ClassVar
 
 import numpy as np
+from sklearn.utils._param_validation import Interval
 
 from . import _nel_engine as engine
-from ._base import _SetKernelBase
+from ._base import COMMON_CONSTRAINTS, SIGMA0_CONSTRAINTS, _SetKernelBase
 
 __all__ = ["NormalizedExpectedLikelihoodKernel"]
 
@@ -30,15 +32,6 @@ class _NELStatistics:
 
     def __len__(self):
         return self.offsets.size - 1
-
-
-def _check_reg_covar(reg_covar):
-    if isinstance(reg_covar, bool) or not isinstance(reg_covar, numbers.Real):
-        raise TypeError(f"reg_covar must be a real number, got {type(reg_covar).__name__}.")
-    reg = float(reg_covar)
-    if not np.isfinite(reg) or reg < 0:
-        raise ValueError(f"reg_covar must be finite and non-negative, got {reg_covar}.")
-    return reg
 
 
 def _whiten(points, variances):
@@ -184,6 +177,12 @@ class NormalizedExpectedLikelihoodKernel(_SetKernelBase):
     (3,)
     """
 
+    _parameter_constraints: ClassVar[dict] = {
+        **SIGMA0_CONSTRAINTS,
+        "reg_covar": [Interval(numbers.Real, 0, np.inf, closed="left")],
+        **COMMON_CONSTRAINTS,
+    }
+
     def __init__(
         self,
         sigma_p=0.01,
@@ -209,7 +208,7 @@ class NormalizedExpectedLikelihoodKernel(_SetKernelBase):
         return _NELStatistics(X)
 
     def _effective_params(self, d):
-        diag = self._sigma0_diag(d) + _check_reg_covar(self.reg_covar)
+        diag = self._sigma0_diag(d) + float(self.reg_covar)
         return ("nel", int(d), tuple(float(v) for v in diag))
 
     def _compute_gram(self, stats_X, stats_Y, params, *, n_jobs):
