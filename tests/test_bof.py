@@ -317,3 +317,30 @@ def test_given_dictionary_skips_kmeans_and_matches_soft_assignment():
         np.testing.assert_allclose(row, w.mean(axis=0), rtol=1e-12)
     with pytest.raises(ValueError, match="dictionary must be"):
         BagOfContacts(dictionary=np.zeros((4, 6))).fit(X)
+
+
+def test_huge_coordinates_refused_not_nan():
+    # Issue #20 item 6: coordinates >= 1e153 gave all-NaN features with only RuntimeWarnings
+    # (the Bhattacharyya kernel raises clearly at the same scale).
+    import warnings
+
+    rng = np.random.default_rng(0)
+    huge = [rng.normal(size=(3, 6)) * 1e153 for _ in range(5)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ValueError, match=r"sample 0 .*too large.*Rescale"):
+            BagOfContacts(n_words=4, random_state=0).fit_transform(huge)
+        bof = BagOfContacts(n_words=4, random_state=0).fit(
+            [rng.normal(size=(3, 6)) for _ in range(5)]
+        )
+        with pytest.raises(ValueError, match=r"sample 2 \(its contact 1\) is too large"):
+            bof.transform(
+                [np.zeros((1, 6)), np.empty((0, 6)), np.r_[np.zeros((1, 6)), huge[0][:1]]]
+            )
+        # A tiny sigma overflows the inverse variances the same way.
+        tiny = BagOfContacts(n_words=4, sigma_p=1e-160, random_state=0).fit(huge[:2])
+        with pytest.raises(ValueError, match="sample 0"):
+            tiny.transform([np.ones((1, 6))])
+        # Large but representable coordinates still give finite features summing to one.
+        F = bof.transform([np.full((2, 6), 1e100), np.zeros((1, 6))])
+        assert np.all(np.isfinite(F)) and np.allclose(F.sum(axis=1), 1.0)

@@ -24,7 +24,7 @@ __all__ = ["BagOfContacts", "ExpChi2Kernel", "soft_assignment"]
 _CHUNK = 4096
 
 
-def soft_assignment(points, dictionary, variances):
+def soft_assignment(points, dictionary, variances, *, offsets=None):
     """Soft assignment of contacts to dictionary words under the Mahalanobis distance.
 
     ``w[m, j] = exp(-0.5 d(x_m, c_j)^2) / sum_l exp(-0.5 d(x_m, c_l)^2)`` with
@@ -44,11 +44,20 @@ def soft_assignment(points, dictionary, variances):
         Word centres.
     variances : ndarray of shape (d,)
         Diagonal of ``Sigma0``, non-negative.
+    offsets : ndarray of shape (n_sets + 1,), default=None
+        Where the contacts of each set start (packed :class:`~skcontact.ContactSets`
+        layout), to name the sample in errors.
 
     Returns
     -------
     ndarray of shape (n_contacts, n_words)
         Assignment weights; each row sums to one.
+
+    Raises
+    ------
+    ValueError
+        If the squared Mahalanobis distances of a contact overflow (coordinates of about
+        1e153 and beyond relative to ``sqrt(variances)``), which would give NaN weights.
 
     Examples
     --------
@@ -63,30 +72,57 @@ def soft_assignment(points, dictionary, variances):
     variances = np.asarray(variances, dtype=np.float64)
     positive = variances > 0
     zero = ~positive
-    inv = np.where(positive, 1.0 / np.where(positive, variances, 1.0), 0.0)
     out = np.empty((points.shape[0], dictionary.shape[0]))
-    dims = range(points.shape[1])
-    for a in range(0, points.shape[0], _CHUNK):
-        chunk = points[a : a + _CHUNK]
-        # Exact differences, one dimension at a time ((chunk, n_words) temporaries only).
-        logits = np.zeros((chunk.shape[0], dictionary.shape[0]))
-        hard = np.zeros_like(logits) if zero.any() else None
-        for k in dims:
-            t = chunk[:, k, None] - dictionary[None, :, k]
-            t *= t
-            if positive[k]:
-                t *= -0.5 * inv[k]
-                logits += t
-            else:
-                hard += t
-        if hard is not None:
-            nearest = hard == hard.min(axis=1, keepdims=True)
-            logits = np.where(nearest, logits, -np.inf)
-        logits -= logits.max(axis=1, keepdims=True)
-        np.exp(logits, out=logits)
-        logits /= logits.sum(axis=1, keepdims=True)
-        out[a : a + _CHUNK] = logits
+    # Overflow is detected (and refused with a clear error) in _soft_chunk.
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        inv = np.where(positive, 1.0 / np.where(positive, variances, 1.0), 0.0)
+        for a in range(0, points.shape[0], _CHUNK):
+            out[a : a + _CHUNK] = _soft_chunk(
+                points[a : a + _CHUNK], dictionary, positive, inv, zero, a, offsets
+            )
     return out
+
+
+def _soft_chunk(chunk, dictionary, positive, inv, zero, start, offsets):
+    """Soft assignment of one chunk of contacts (see :func:`soft_assignment`)."""
+    dims = range(chunk.shape[1])
+    # Exact differences, one dimension at a time ((chunk, n_words) temporaries only).
+    logits = np.zeros((chunk.shape[0], dictionary.shape[0]))
+    hard = np.zeros_like(logits) if zero.any() else None
+    for k in dims:
+        t = chunk[:, k, None] - dictionary[None, :, k]
+        t *= t
+        if positive[k]:
+            t *= -0.5 * inv[k]
+            logits += t
+        else:
+            hard += t
+    if hard is not None:
+        nearest = hard == hard.min(axis=1, keepdims=True)
+        logits = np.where(nearest, logits, -np.inf)
+    top = logits.max(axis=1, keepdims=True)
+    # Logits are <= 0; a non-finite maximum means the distances overflowed (or were
+    # inf * 0) and the softmax would be NaN: refuse instead of returning NaN features.
+    bad = np.flatnonzero(~np.isfinite(top[:, 0]))
+    if bad.size:
+        _raise_overflow(start + int(bad[0]), offsets)
+    logits -= top
+    np.exp(logits, out=logits)
+    logits /= logits.sum(axis=1, keepdims=True)
+    return logits
+
+
+def _raise_overflow(contact, offsets):
+    where = f"contact {contact}"
+    if offsets is not None:
+        sample = int(np.searchsorted(offsets, contact, side="right")) - 1
+        where = f"sample {sample} (its contact {contact - int(offsets[sample])})"
+    raise ValueError(
+        f"BagOfContacts: {where} is too large relative to Sigma0 for the soft assignment: its "
+        "squared Mahalanobis distances to the dictionary words overflow float64 (coordinates "
+        "of about 1e153 or more in units of sigma). Rescale the contacts (e.g. to metres) or "
+        "use larger sigma_p / sigma_n / sigma0."
+    )
 
 
 class BagOfContacts(TransformerMixin, CachedParamNamesMixin, BaseEstimator):
@@ -314,7 +350,7 @@ class BagOfContacts(TransformerMixin, CachedParamNamesMixin, BaseEstimator):
         out = np.zeros((len(X), n_cols))
         nonempty = counts > 0
         if X.points.shape[0]:
-            w = soft_assignment(X.points, self.dictionary_, self.variances_)
+            w = soft_assignment(X.points, self.dictionary_, self.variances_, offsets=X.offsets)
             sums = np.add.reduceat(w, X.offsets[:-1][nonempty], axis=0)
             out[nonempty, : self.n_words_] = sums / counts[nonempty, None]
         if self.bias:
