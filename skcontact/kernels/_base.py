@@ -27,7 +27,11 @@ A kernel between contact sets is a transformer: ``fit(X)`` remembers the trainin
   equal, e.g. by evaluating every pair in a canonical order), so that slices of a cached
   Gram of the whole dataset equal direct computations exactly. A subclass that cannot
   guarantee this sets the class attribute ``_exact_pairs = False``; the cache is then not
-  used for it.
+  used for it;
+* ``_parameter_constraints`` -- scikit-learn's declaration of the valid parameter values,
+  extending ``SIGMA0_CONSTRAINTS`` / ``COMMON_CONSTRAINTS`` of this module; ``fit`` checks
+  them (through ``_fit_context``) whatever the input size, so ``_effective_params`` only
+  checks what depends on the data (e.g. the length of ``sigma0`` against ``d``).
 
 Optional:
 
@@ -37,6 +41,13 @@ Optional:
 * the class attribute ``_native_dtype = True`` when ``_compute_gram`` accepts a keyword
   ``dtype`` and returns that dtype itself (bounded temporaries); otherwise the base computes
   float32 matrices from float64 row blocks.
+
+The base declares the kernel's :class:`~skcontact._estimator.ContactTags`
+(``__skcontact_tags__``: ``set_kernel=True``, ``exact_pairs`` from ``_exact_pairs``; override
+it when values depend on the training sets, as ``ContactMomentsKernel`` does) and provides
+the public :meth:`_SetKernelBase.pairwise` (values with the current hyperparameters, no fit,
+no cache); a kernel whose ``effective_params_`` depend on the training sets overrides
+``_pairwise_params``.
 
 Everything else -- input validation, fitted attributes, tags, the cache across folds and
 hyperparameter settings, pickling without the cache, memory-bounded row blocks -- comes from
