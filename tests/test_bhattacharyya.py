@@ -282,6 +282,20 @@ def test_generated_module_is_up_to_date():
     assert path.read_text() == _codegen.generate_source()
 
 
+def test_generated_module_imports_only_the_leaf():
+    # The generated loops import their helpers from the leaf module, never from _engine
+    # (which imports them): no import cycle, and every helper name stays in _engine.
+    import ast
+
+    from skcontact.kernels import _engine, _pair_math
+
+    tree = ast.parse(_codegen.generate_source())
+    modules = {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)}
+    assert modules == {"_pair_math"}
+    for name in ("BLOCK", "block_generic", "exp_times", "ldl_generic", "special_value"):
+        assert getattr(_engine, name) is getattr(_pair_math, name)
+
+
 # ----------------------------------------------------------------------------- properties
 
 contact_sets = st.integers(1, 6).flatmap(
@@ -404,6 +418,25 @@ def test_hyperparameter_validation():
         kern.transform([np.zeros((2, 6)), np.full((1, 6), np.nan)])
     with pytest.raises(ValueError, match="features"):
         bhattacharyya_kernel([np.zeros((1, 6))], [np.zeros((1, 5))])
+
+
+@pytest.mark.parametrize("n_jobs", ["x", 0, 2.5])
+def test_n_jobs_validated_at_fit_for_small_inputs(n_jobs):
+    # Issue #20 item 5: a bad n_jobs was accepted for small inputs and failed only at about
+    # 700 sets with an internal TypeError; now it is refused at fit whatever the size.
+    X = [np.zeros((2, 6)), np.ones((1, 6))]
+    with pytest.raises((ValueError, TypeError), match="'n_jobs' parameter of BhattacharyyaKernel"):
+        BhattacharyyaKernel(n_jobs=n_jobs).fit(X)
+    with pytest.raises((ValueError, TypeError), match="'n_jobs' parameter"):
+        BhattacharyyaKernel(n_jobs=n_jobs).fit_transform(X)
+    with pytest.raises((ValueError, TypeError), match="'n_jobs' parameter"):
+        BhattacharyyaKernel(n_jobs=n_jobs).pairwise(X)
+    # The plain function validates its arguments too.
+    with pytest.raises((ValueError, TypeError), match="'n_jobs' parameter"):
+        bhattacharyya_kernel(X, n_jobs=n_jobs)
+    with pytest.raises(ValueError, match="reg_covar"):
+        bhattacharyya_kernel(X, reg_covar=-1.0)
+    assert BhattacharyyaKernel(n_jobs=-1).fit_transform(X).shape == (2, 2)
 
 
 def test_sigma0_structures_and_grids():
