@@ -4,7 +4,9 @@ A scikit-learn plugin implementing Kroemer et al., "A Kernel-based Approach to L
 Contact Distributions for Robot Manipulation Tasks" (Autonomous Robots, 2018).
 """
 
+from . import io  # noqa: F401 -- installs the file formats behind ContactSets.save / load
 from ._contact_sets import ContactSets
+from ._multichannel import MultiChannelContactSets
 from .cluster import SpectralContactClustering
 from .extraction import PointCloudContactExtractor, TactileContactExtractor
 from .frames import ContactFrameAligner
@@ -13,7 +15,6 @@ from .kernels import (
     BagOfContacts,
     BhattacharyyaKernel,
     ExpChi2Kernel,
-    MultiChannelContactSets,
     NormalizedExpectedLikelihoodKernel,
 )
 from .linear_model import KernelLogisticRegression

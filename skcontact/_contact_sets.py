@@ -14,6 +14,27 @@ import numpy as np
 __all__ = ["ContactSets", "check_contact_sets"]
 
 
+# File formats live in skcontact.io, one layer above this module. io installs its readers and
+# writers here when it is imported (``import skcontact`` imports it), so that the thin methods
+# ContactSets.save / load / from_table delegate to io without any import running upward.
+_IO_HOOKS = {}
+
+
+def _register_io_hooks(**hooks):
+    """Install the file-format functions of :mod:`skcontact.io` (called by ``skcontact.io``)."""
+    _IO_HOOKS.update(hooks)
+
+
+def _io_hook(name):
+    try:
+        return _IO_HOOKS[name]
+    except KeyError:
+        raise RuntimeError(
+            f"ContactSets.{name} needs skcontact.io, which registers it on import; "
+            "import skcontact (or skcontact.io) first."
+        ) from None
+
+
 def _new_token():
     return uuid.uuid4().hex
 
@@ -248,18 +269,20 @@ class ContactSets(_SampleRows):
         [1, 2]
         """
         if hasattr(table, "columns") and hasattr(table, "to_numpy"):
-            if sample_column not in table.columns:
-                raise ValueError(f"table has no sample-id column {sample_column!r}.")
             if sample_ids is not None:
                 raise ValueError("Pass sample ids either as sample_ids or as a column, not both.")
-            if feature_columns is None:
-                feature_columns = [c for c in table.columns if c != sample_column]
-            sample_ids = table[sample_column].to_numpy()
-            values = table[list(feature_columns)].to_numpy(dtype=np.float64)
-        else:
-            if sample_ids is None:
-                raise ValueError("sample_ids is required when table is not a DataFrame.")
-            values = np.asarray(table, dtype=np.float64)
+            out = _io_hook("from_dataframe")(
+                table,
+                sample_column=sample_column,
+                feature_columns=feature_columns,
+                n_samples=n_samples,
+            )
+            if metadata:
+                out = cls(out.points, out.offsets, metadata={**out.metadata, **dict(metadata)})
+            return out
+        if sample_ids is None:
+            raise ValueError("sample_ids is required when table is not a DataFrame.")
+        values = np.asarray(table, dtype=np.float64)
         ids = np.asarray(sample_ids)
         if values.ndim != 2:
             raise ValueError(f"table must be 2-D (one row per contact), got shape {values.shape}.")
@@ -306,9 +329,7 @@ class ContactSets(_SampleRows):
         path : str
             The path written.
         """
-        from .io._npz import save_contact_sets
-
-        return save_contact_sets(path, self, compress=compress)
+        return _io_hook("save")(path, self, compress=compress)
 
     @classmethod
     def load(cls, path):
@@ -324,9 +345,7 @@ class ContactSets(_SampleRows):
         ContactSets
             The sets and their metadata (a new dataset: provenance is not stored).
         """
-        from .io._npz import load_contact_sets
-
-        return load_contact_sets(path)
+        return _io_hook("load")(path)
 
     # ------------------------------------------------------------------ conversions
     def to_list(self):

@@ -317,3 +317,42 @@ def test_lazy_views_gather_like_eager_copies_and_pickle_alone():
     loaded = pickle.loads(pickle.dumps(small))
     assert loaded._lazy is None
     _assert_same_sets(loaded.to_list(), [sets[i] for i in rows[:5]])
+
+
+def test_file_methods_work_after_importing_only_the_container(tmp_path):
+    # ContactSets.save / load delegate to skcontact.io without importing it from the
+    # container module; a fresh process that imports only the container must still save.
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, numpy as np\n"
+        "from skcontact._contact_sets import ContactSets\n"
+        "X = ContactSets.from_list([np.ones((2, 3))])\n"
+        f"p = X.save({str(tmp_path / 'a.npz')!r})\n"
+        "assert ContactSets.load(p).counts.tolist() == [2]\n"
+        "assert 'mujoco' not in sys.modules and 'matplotlib' not in sys.modules\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_container_module_never_imports_io():
+    import ast
+    import inspect
+
+    import skcontact._contact_sets as module
+
+    for node in ast.walk(ast.parse(inspect.getsource(module))):
+        if isinstance(node, ast.ImportFrom):
+            assert node.level == 0 or not (node.module or "").startswith("io")
+            assert not (node.module or "").startswith("skcontact")
+
+
+def test_multichannel_lives_beside_contact_sets():
+    import skcontact
+    import skcontact.kernels
+    from skcontact._multichannel import MultiChannelContactSets, check_multichannel_contact_sets
+
+    assert skcontact.MultiChannelContactSets is MultiChannelContactSets
+    assert skcontact.kernels.MultiChannelContactSets is MultiChannelContactSets
+    assert skcontact.kernels.check_multichannel_contact_sets is check_multichannel_contact_sets

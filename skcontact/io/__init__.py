@@ -12,6 +12,7 @@
 The optional packages are imported only when a function needs them.
 """
 
+from .._contact_sets import _register_io_hooks
 from ._mujoco import contacts_from_mujoco, record_contacts
 from ._npz import load_contact_sets, save_contact_sets
 from ._rosbag import GAZEBO_MSG_DEFINITIONS, read_rosbag_contacts
@@ -24,6 +25,9 @@ from ._table import (
     write_contacts_csv,
     write_contacts_parquet,
 )
+
+# The thin ContactSets.save / load / from_table(DataFrame) methods delegate here.
+_register_io_hooks(save=save_contact_sets, load=load_contact_sets, from_dataframe=from_dataframe)
 
 __all__ = [
     "GAZEBO_MSG_DEFINITIONS",

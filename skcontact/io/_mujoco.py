@@ -25,19 +25,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from .._contact_sets import ContactSets
+from .._optional import import_optional
 
 __all__ = ["contacts_from_mujoco", "record_contacts"]
 
 
 def _import_mujoco():
-    try:
-        import mujoco
-    except ImportError as exc:
-        raise ImportError(
-            "Reading contacts from MuJoCo requires the mujoco package: "
-            "pip install skcontact[sim] (or pip install mujoco)."
-        ) from exc
-    return mujoco
+    return import_optional("mujoco", extra="sim", purpose="Reading contacts from MuJoCo")
 
 
 def _body_id(mujoco, model, body, role):

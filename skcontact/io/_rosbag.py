@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .._contact_sets import ContactSets
+from .._optional import import_optional
 
 __all__ = ["GAZEBO_MSG_DEFINITIONS", "read_rosbag_contacts"]
 
@@ -42,15 +43,9 @@ GAZEBO_MSG_DEFINITIONS = {
 
 
 def _import_rosbags():
-    try:
-        from rosbags.highlevel import AnyReader
-        from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-    except ImportError as exc:
-        raise ImportError(
-            "Reading ROS bags requires the rosbags package: pip install skcontact[ros] "
-            "(or pip install rosbags)."
-        ) from exc
-    return AnyReader, Stores, get_types_from_msg, get_typestore
+    highlevel = import_optional("rosbags.highlevel", extra="ros", purpose="Reading ROS bags")
+    typesys = import_optional("rosbags.typesys", extra="ros", purpose="Reading ROS bags")
+    return highlevel.AnyReader, typesys.Stores, typesys.get_types_from_msg, typesys.get_typestore
 
 
 def _normalise_msgtype(msgtype):

@@ -19,6 +19,7 @@ import re
 import numpy as np
 
 from .._contact_sets import ContactSets, check_contact_sets
+from .._optional import import_optional
 
 __all__ = [
     "default_feature_columns",
@@ -36,23 +37,11 @@ _BLOCKS = (("x", "y", "z"), ("nx", "ny", "nz"), ("fx", "fy", "fz"), ("tx", "ty",
 
 
 def _import_pandas():
-    try:
-        import pandas as pd
-    except ImportError as exc:  # pragma: no cover - pandas is a test dependency
-        raise ImportError(
-            "Reading and writing contact tables requires pandas: pip install skcontact[io] "
-            "(or pip install pandas)."
-        ) from exc
-    return pd
+    return import_optional("pandas", extra="io", purpose="Reading and writing contact tables")
 
 
 def _require_pyarrow():
-    try:
-        import pyarrow  # noqa: F401
-    except ImportError as exc:
-        raise ImportError(
-            "Parquet files require pyarrow: pip install skcontact[io] (or pip install pyarrow)."
-        ) from exc
+    import_optional("pyarrow", extra="io", purpose="Parquet files")
 
 
 def default_feature_columns(n_features):
