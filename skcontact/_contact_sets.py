@@ -6,6 +6,7 @@ import hashlib
 import numbers
 import threading
 import uuid
+import weakref
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 
@@ -665,10 +666,39 @@ class ContactSets(_SampleRows):
         # Drop anything cached on the instance (attributes starting with "_cache").
         for key in [k for k in state if k.startswith("_cache")]:
             del state[key]
+        root = state.pop("_root", None)
+        if root is not None:
+            # A view pickles its own rows only. Its root stays reachable in this process through
+            # a weak registry, so that a view unpickled here is a view again (and the Gram cache,
+            # keyed by the root's token, still serves it).
+            _PICKLED_ROOTS[root.source] = root
+            state["_root_n_samples"] = len(root)
         return state
 
     def __setstate__(self, state):
+        state = dict(state)
+        n_root = state.pop("_root_n_samples", None)
+        state.setdefault("_root", None)
         self.__dict__.update(state)
+        if n_root is None:
+            return
+        root = _PICKLED_ROOTS.get(self.source)
+        if root is not None and len(root) == n_root and root.n_features == self.n_features:
+            self._root = root
+            return
+        # The root is not in this process (another worker) or is gone: this object becomes a
+        # dataset of its own. Its token is derived from the root's token and the rows it holds,
+        # so two unpickled copies of the same rows still share Gram blocks, while different rows
+        # of one dataset never pass as the same dataset.
+        rows = np.ascontiguousarray(self._root_rows, dtype=np.int64)
+        self.source = _derive_token(self.source, "rows:" + hashlib.sha1(rows).hexdigest())
+        self._root = None
+        self._root_rows = None
+
+
+# Roots of views that were pickled in this process, by token; weak, so they never keep a
+# dataset alive.
+_PICKLED_ROOTS = weakref.WeakValueDictionary()
 
 
 class _DerivedRootCache:

@@ -356,3 +356,48 @@ def test_multichannel_lives_beside_contact_sets():
     assert skcontact.MultiChannelContactSets is MultiChannelContactSets
     assert skcontact.kernels.MultiChannelContactSets is MultiChannelContactSets
     assert skcontact.kernels.check_multichannel_contact_sets is check_multichannel_contact_sets
+
+
+def test_view_pickles_only_its_rows_and_keeps_provenance():
+    rng = np.random.default_rng(0)
+    X = ContactSets.from_list([rng.normal(size=(5, 6)) for _ in range(10000)])
+    view = X[[3, 7]]
+    blob = pickle.dumps(view)
+    # Two sets of 5 x 6 float64 are 480 bytes; the whole dataset would be 2.4 MB.
+    assert len(blob) < 4000, len(blob)
+    back = pickle.loads(blob)
+    assert back.is_view and back.root is X and back.source == X.source
+    assert back.indices.tolist() == [3, 7] and back.root_rows.tolist() == [3, 7]
+    _assert_same_sets(back.to_list(), [X[3], X[7]])
+
+
+def test_unpickled_view_hits_the_gram_cache_with_identical_values():
+    from skcontact.kernels import BhattacharyyaKernel, cache_info, clear_cache
+
+    rng = np.random.default_rng(1)
+    X = ContactSets.from_list([rng.normal(size=(int(rng.integers(1, 5)), 3)) for _ in range(40)])
+    train, test = X[np.arange(0, 30)], X[np.arange(30, 40)]
+    clear_cache()
+    kernel = BhattacharyyaKernel(sigma_p=0.7).fit(X)
+    kernel.transform(X)  # fills the cache with the whole dataset's Gram matrix
+    direct = BhattacharyyaKernel(sigma_p=0.7).fit(train.to_list()).transform(test.to_list())
+    hits = cache_info()["hits"]
+    train2, test2 = pickle.loads(pickle.dumps((train, test)))
+    K = BhattacharyyaKernel(sigma_p=0.7).fit(train2).transform(test2)
+    assert cache_info()["hits"] > hits
+    np.testing.assert_array_equal(K, BhattacharyyaKernel(sigma_p=0.7).fit(train).transform(test))
+    np.testing.assert_allclose(K, direct, rtol=1e-12, atol=0)
+
+
+def test_view_unpickled_without_its_root_is_its_own_dataset():
+    import skcontact._contact_sets as module
+
+    X = ContactSets.from_list([np.full((1, 2), float(i)) for i in range(6)])
+    a_blob, b_blob = pickle.dumps(X[[0, 1, 2]]), pickle.dumps(X[[3, 4, 5]])
+    module._PICKLED_ROOTS.clear()  # as in another process
+    a, b, a_again = pickle.loads(a_blob), pickle.loads(b_blob), pickle.loads(a_blob)
+    assert not a.is_view and a.indices.tolist() == [0, 1, 2]
+    # Different rows of one dataset must never share a token (the cache would mix them up);
+    # the same rows may.
+    assert a.source != b.source and a.source == a_again.source != X.source
+    _assert_same_sets(b.to_list(), [X[3], X[4], X[5]])
