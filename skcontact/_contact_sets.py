@@ -130,6 +130,11 @@ class ContactSets(_SampleRows):
     __array_priority__ = -1
 
     def __init__(self, points, offsets, metadata=None):
+        if np.iscomplexobj(points):
+            raise TypeError(
+                "points must be real; got a complex array. Pass the real part (or split real and "
+                "imaginary parts into separate features) explicitly."
+            )
         points = np.ascontiguousarray(points, dtype=np.float64)
         offsets = np.ascontiguousarray(offsets, dtype=np.int64)
         if points.ndim != 2:
@@ -830,6 +835,11 @@ def check_contact_sets(
         )
     if ensure_non_empty and len(out) == 0:
         raise ValueError(f"{name} holds no samples; at least one is required.")
+    if len(out) and out.n_features == 0:
+        raise ValueError(
+            f"{name}: sample 0 has contacts with 0 features; every contact needs at least one "
+            "feature (e.g. a 3-D position, shape (n_i, 3))."
+        )
     if n_features is not None and len(out) and out.n_features != n_features:
         raise ValueError(
             f"{name} has contacts with {out.n_features} features, but {n_features} are expected "
@@ -841,6 +851,13 @@ def check_contact_sets(
 def _from_array(X, name, metadata):
     if not np.issubdtype(X.dtype, np.number) and X.dtype != bool:
         raise TypeError(f"{name} must hold numbers, got dtype {X.dtype}.")
+    if X.dtype.kind == "c":
+        imag = np.nan_to_num(X.imag).reshape(X.shape[0], -1) != 0 if X.ndim >= 1 else None
+        sample = int(np.flatnonzero(imag.any(axis=1))[0]) if imag is not None and imag.any() else 0
+        raise TypeError(
+            f"{name}: sample {sample} is complex (dtype {X.dtype}); contacts must be real. Pass "
+            "the real part explicitly (X.real) if the imaginary part is meaningless."
+        )
     if X.ndim == 2:
         raise ValueError(
             f"{name} is a 2-D array of shape {X.shape}; contact sets need a NaN-padded 3-D array "
@@ -878,6 +895,11 @@ def _from_sequence(X, name, n_features, metadata):
     for i, item in enumerate(X):
         if isinstance(item, ContactSets):
             raise TypeError(f"{name}: sample {i} is a ContactSets; use ContactSets.concatenate.")
+        if np.iscomplexobj(item):
+            raise TypeError(
+                f"{name}: sample {i} is complex; contacts must be real. Pass the real part "
+                "explicitly (np.real(sample)) if the imaginary part is meaningless."
+            )
         try:
             arr = np.asarray(item, dtype=np.float64)
         except (TypeError, ValueError) as exc:

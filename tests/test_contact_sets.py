@@ -401,3 +401,42 @@ def test_view_unpickled_without_its_root_is_its_own_dataset():
     # the same rows may.
     assert a.source != b.source and a.source == a_again.source != X.source
     _assert_same_sets(b.to_list(), [X[3], X[4], X[5]])
+
+
+@pytest.mark.filterwarnings("error")  # numpy's ComplexWarning would fail the test
+@pytest.mark.parametrize(
+    "bad",
+    [
+        [np.ones((2, 3)), np.ones((1, 3)) * (1 + 2j)],
+        [np.ones((2, 3)), [[1 + 2j, 0.0, 0.0]]],
+        [np.zeros((2, 3)), np.ones((1, 3), dtype=complex)],  # zero imaginary part: still refused
+    ],
+)
+def test_complex_input_is_refused_naming_the_sample(bad):
+    with pytest.raises(TypeError, match="sample 1 is complex"):
+        check_contact_sets(bad)
+
+
+@pytest.mark.filterwarnings("error")
+def test_complex_padded_array_and_points_are_refused():
+    padded = np.zeros((3, 2, 3), dtype=complex)
+    padded[2, 1, 0] = 1j
+    with pytest.raises(TypeError, match="sample 2 is complex"):
+        check_contact_sets(padded)
+    with pytest.raises(TypeError, match="must be real"):
+        ContactSets(np.ones((1, 3)) * 1j, [0, 1])
+
+
+@pytest.mark.parametrize("bad", [[np.zeros((3, 0))], [np.zeros((0, 0))], np.zeros((2, 1, 0))])
+def test_contacts_without_features_are_refused(bad):
+    with pytest.raises(ValueError, match="0 features"):
+        check_contact_sets(bad)
+    with pytest.raises(ValueError, match="0 features"):
+        check_contact_sets(ContactSets(np.zeros((3, 0)), [0, 3]))
+
+
+def test_kernel_refuses_contacts_without_features():
+    from skcontact.kernels import BhattacharyyaKernel
+
+    with pytest.raises(ValueError, match="0 features"):
+        BhattacharyyaKernel().fit_transform([np.zeros((2, 0)), np.zeros((1, 0))])
