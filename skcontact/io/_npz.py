@@ -23,9 +23,13 @@ token and view indices) is not stored: a loaded file is a new dataset.
 
 from __future__ import annotations
 
+import math
+import numbers
 import os
 import pathlib
+import struct
 import zipfile
+import zlib
 
 import numpy as np
 
@@ -38,6 +42,7 @@ FORMAT_VERSION = 1
 _META_PREFIX = "meta__"
 _FORMAT_KEY = "__skcontact_format__"
 _VERSION_KEY = "__skcontact_version__"
+DEFAULT_MAX_BYTES = 4 * 2**30
 
 
 def _describe(path):
@@ -115,16 +120,24 @@ def save_contact_sets(path, X, *, compress=False):
     return path
 
 
-def load_contact_sets(path):
+def load_contact_sets(path, *, max_bytes=DEFAULT_MAX_BYTES):
     """Load contact sets written by :func:`save_contact_sets`.
 
-    The file is opened with ``numpy.load(path, allow_pickle=False)``: nothing in it is ever
-    unpickled, so loading a file from an untrusted source cannot execute code.
+    Nothing in the file is ever unpickled (object arrays are refused), so loading a file from
+    an untrusted source cannot execute code. Only the entries of the layout are read; other
+    entries are skipped without being decompressed. Before any array is allocated, its
+    declared shape and dtype are checked against the zip entry's declared size, against the
+    other arrays (``offsets`` against ``points``, metadata rows against ``n_samples``) and
+    against ``max_bytes``, so that a small corrupt or hostile file cannot make the loader
+    allocate gigabytes.
 
     Parameters
     ----------
     path : str, path-like or file-like
         A ``.npz`` file in the layout of :mod:`skcontact.io._npz`.
+    max_bytes : int or None, default=4 GiB
+        Largest total size of the arrays to load (uncompressed). Raise it to load larger
+        datasets; ``None`` removes the limit.
 
     Returns
     -------
@@ -136,10 +149,11 @@ def load_contact_sets(path):
     FileNotFoundError
         If ``path`` does not exist.
     ValueError
-        If the file is not a skcontact ``.npz`` archive (not a zip archive, truncated,
-        missing entries, written by a newer format version, inconsistent offsets), or if it
-        contains an object array (which would require unpickling); the message names the
-        file and the problem.
+        If the file is not a skcontact ``.npz`` archive (not a zip archive, truncated or
+        corrupt, missing entries, written by a newer format version, inconsistent offsets or
+        sizes, larger than ``max_bytes``), or if it contains an object array (which would
+        require unpickling); the message names the file and the problem. Every error of the
+        archive layer (``zipfile``, ``zlib``, the ``.npy`` reader) is reported this way.
 
     See Also
     --------
@@ -155,44 +169,131 @@ def load_contact_sets(path):
     [3]
     """
     where = _describe(path)
+    if max_bytes is not None and (
+        not isinstance(max_bytes, numbers.Integral) or isinstance(max_bytes, bool) or max_bytes < 0
+    ):
+        raise ValueError(f"max_bytes must be a non-negative integer or None, got {max_bytes!r}.")
     if isinstance(path, str | os.PathLike):
-        # Open the file here so that it is closed even when numpy fails to parse it.
+        # Open the file here so that it is closed whatever goes wrong while parsing it.
         with open(path, "rb") as handle:
-            return _load(handle, where)
-    return _load(path, where)
+            return _load(handle, where, max_bytes)
+    return _load(path, where, max_bytes)
 
 
-def _load(source, where):
+# Every exception the archive layer (zipfile, zlib, numpy's .npy reader) is known to raise on
+# corrupt input; all become a ValueError naming the file.
+_ARCHIVE_ERRORS = (
+    zipfile.BadZipFile,
+    zlib.error,
+    NotImplementedError,
+    RuntimeError,
+    KeyError,
+    OSError,
+    EOFError,
+    ValueError,
+    TypeError,
+    OverflowError,
+    SyntaxError,
+    struct.error,
+    UnicodeDecodeError,
+)
+
+
+def _load(source, where, max_bytes):
     try:
-        archive = np.load(source, allow_pickle=False)
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
-        raise ValueError(
-            f"{where} is not a skcontact .npz file (not a readable .npz archive: {exc})."
-        ) from None
-    if not isinstance(archive, np.lib.npyio.NpzFile):
+        magic = source.read(6)
+        source.seek(-len(magic), os.SEEK_CUR)
+    except _ARCHIVE_ERRORS as exc:
+        raise ValueError(f"{where} cannot be read ({exc}).") from None
+    if magic == b"\x93NUMPY":
         raise ValueError(
             f"{where} is a single .npy array, not a skcontact .npz archive; write files with "
             "skcontact.io.save_contact_sets."
         )
+    try:
+        archive = zipfile.ZipFile(source)
+    except _ARCHIVE_ERRORS as exc:
+        raise ValueError(
+            f"{where} is not a skcontact .npz file (not a readable .npz archive: {exc})."
+        ) from None
     with archive:
-        arrays = {}
-        for key in archive.files:
-            try:
-                arrays[key] = archive[key]
-            except ValueError as exc:
-                if "allow_pickle" in str(exc):
-                    raise ValueError(
-                        f"{where}: entry {key!r} is an object array. skcontact files never "
-                        "contain object arrays and loading one would require unpickling, "
-                        "which can execute arbitrary code; refusing to load it."
-                    ) from None
-                raise ValueError(f"{where}: entry {key!r} is corrupt ({exc}).") from None
-            except (OSError, EOFError, zipfile.BadZipFile) as exc:
-                raise ValueError(
-                    f"{where}: entry {key!r} cannot be read; the file is truncated or "
-                    f"corrupt ({exc})."
-                ) from None
+        members = {}
+        for info in archive.infolist():
+            if info.filename.endswith(".npy"):
+                members.setdefault(info.filename[:-4], info)
+        wanted = [_FORMAT_KEY, _VERSION_KEY, "points", "offsets"]
+        wanted += [key for key in members if key.startswith(_META_PREFIX)]
+        headers = {}
+        for key in wanted:
+            if key in members:
+                headers[key] = _read_header(archive, members[key], key, where)
+        _check_sizes(headers, where, max_bytes)
+        arrays = {key: _read_entry(archive, members[key], key, where) for key in headers}
     return _from_arrays(arrays, where)
+
+
+def _read_header(archive, info, key, where):
+    """``(shape, fortran_order, dtype)`` of one ``.npy`` entry, read without its data."""
+    try:
+        with archive.open(info) as fp:
+            version = np.lib.format.read_magic(fp)
+            if version == (1, 0):
+                shape, _fortran, dtype = np.lib.format.read_array_header_1_0(fp)
+            elif version == (2, 0):
+                shape, _fortran, dtype = np.lib.format.read_array_header_2_0(fp)
+            else:
+                raise ValueError(f"unsupported .npy version {version}")
+            header_size = fp.tell()
+    except _ARCHIVE_ERRORS as exc:
+        raise ValueError(
+            f"{where}: entry {key!r} cannot be read; the file is truncated or corrupt ({exc})."
+        ) from None
+    if dtype.hasobject:
+        raise ValueError(
+            f"{where}: entry {key!r} is an object array. skcontact files never contain object "
+            "arrays and loading one would require unpickling, which can execute arbitrary "
+            "code; refusing to load it."
+        )
+    if any(int(n) < 0 for n in shape):
+        raise ValueError(f"{where}: entry {key!r} declares a negative shape {shape}.")
+    nbytes = math.prod(int(n) for n in shape) * dtype.itemsize
+    if header_size + nbytes != info.file_size:
+        raise ValueError(
+            f"{where}: entry {key!r} declares shape {shape} of {dtype} ({nbytes} bytes) but the "
+            f"archive declares {info.file_size - header_size} bytes of data; the file is "
+            "truncated or corrupt."
+        )
+    return shape, dtype, nbytes
+
+
+def _check_sizes(headers, where, max_bytes):
+    """Refuse shapes that disagree with each other or exceed ``max_bytes``, before reading."""
+    total = sum(nbytes for _, _, nbytes in headers.values())
+    if max_bytes is not None and total > max_bytes:
+        raise ValueError(
+            f"{where}: the arrays to load take {total} bytes, more than max_bytes={max_bytes}; "
+            "pass a larger max_bytes (or None) to load_contact_sets if the file is trusted."
+        )
+    offsets = headers.get("offsets")
+    if offsets is None or len(offsets[0]) != 1 or offsets[0][0] < 1:
+        return  # reported with the other content errors once the small entries are read
+    n = offsets[0][0] - 1
+    for key, (shape, _, _) in headers.items():
+        if key.startswith(_META_PREFIX) and (not shape or shape[0] != n):
+            raise ValueError(
+                f"{where}: inconsistent contents: metadata[{key[len(_META_PREFIX) :]!r}] must "
+                f"have one row per sample ({n}), got shape {shape}."
+            )
+
+
+def _read_entry(archive, info, key, where):
+    try:
+        with archive.open(info) as fp:
+            return np.lib.format.read_array(fp, allow_pickle=False)
+    except _ARCHIVE_ERRORS as exc:
+        raise ValueError(
+            f"{where}: entry {key!r} cannot be read; the file is truncated or corrupt ({exc})."
+        ) from None
 
 
 def _from_arrays(arrays, where):
