@@ -308,6 +308,8 @@ class ContactSets(_SampleRows):
             if n_samples < n:
                 raise ValueError(f"n_samples={n_samples} is smaller than the largest id + 1 ({n}).")
             n = int(n_samples)
+        else:
+            _check_dense_ids(n, ids.size, "sample_ids")
         order = np.argsort(ids, kind="stable")
         counts = np.bincount(ids, minlength=n)
         offsets = np.concatenate([[0], np.cumsum(counts)])
@@ -740,6 +742,22 @@ class _DerivedRootCache:
 
 
 _DERIVED_ROOTS = _DerivedRootCache()
+
+
+def _check_dense_ids(n, n_rows, what):
+    """Refuse sample ids that would create far more empty sets than the table has rows.
+
+    Non-negative integer ids are sample positions; ids missing from the table become empty
+    sets. A single row with id 50,000,000 would otherwise build 50 M empty sets, so the number
+    of implied empty sets is limited to ``max(n_rows, 1000)`` unless ``n_samples`` is given.
+    """
+    if n - n_rows > max(n_rows, 1000):
+        raise ValueError(
+            f"{what} go up to {n - 1} but the table has only {n_rows} rows: as positions they "
+            f"would create at least {n - n_rows} empty sets. Pass n_samples={n} if that is "
+            "intended, or use skcontact.io.from_dataframe(..., ids='labels') to number the "
+            "samples in order of first appearance (keeping the ids as metadata)."
+        )
 
 
 def _check_metadata(metadata, n):

@@ -24,9 +24,6 @@ from skcontact.io import (
 pd = pytest.importorskip("pandas")
 
 WORDS = ["push", "lift", "", "NA", "null", 'a "quoted", comma', "Grüße ✓", "nan", "0"]
-# CSV keeps no dtypes: a string column that is all empty or all numeric-looking reads back as
-# numbers (documented), so the CSV round trip draws from words that are unambiguous as text.
-CSV_WORDS = ["push", "lift", "NA", "null", 'a "quoted", comma', "Grüße ✓", "nan"]
 
 
 @st.composite
@@ -241,7 +238,7 @@ def test_dataframe_round_trip(X):
 
 
 @settings(max_examples=25, deadline=None)
-@given(X=datasets(words=CSV_WORDS))
+@given(X=datasets())
 def test_csv_round_trip_is_exact(tmp_path_factory, X):
     path = tmp_path_factory.mktemp("csv") / "contacts.csv"
     write_contacts_csv(path, X)
@@ -280,8 +277,11 @@ def test_user_table_with_string_ids_and_per_sample_columns():
     assert X.metadata["outcome"].tolist() == ["lift", "lift", "push"]
     for got, want in zip(X, sets):
         np.testing.assert_array_equal(got, want)
-    with pytest.raises(ValueError, match="feature column 'note' has dtype"):
+    # Without conventional names, the features must be named (never "every other column").
+    with pytest.raises(ValueError, match=r"none of the conventional.*'note'.*feature_columns="):
         from_dataframe(df, sample_column="trial", metadata_columns=["outcome"])
+    with pytest.raises(ValueError, match="feature column 'note' has dtype"):
+        from_dataframe(df, sample_column="trial", feature_columns=["px", "note"])
     df.loc[4, "outcome"] = "push"
     with pytest.raises(ValueError, match="sample 1: metadata column 'outcome' is not constant"):
         from_dataframe(
@@ -303,26 +303,26 @@ def test_integer_ids_with_gaps_partial_nan_and_missing_ids():
             "meta:s": ["p", "q", "p"],
         }
     )
-    X = from_dataframe(df, n_samples=5)
+    X = from_dataframe(df, feature_columns=["a"], n_samples=5)
     assert X.counts.tolist() == [1, 0, 0, 2, 0]
     np.testing.assert_array_equal(X[3], [[1.0], [3.0]])
     np.testing.assert_array_equal(X.metadata["w"], [1.5, np.nan, np.nan, 0.5, np.nan])
     assert X.metadata["s"].tolist() == ["q", "", "", "p", ""]
     bad = df.assign(b=[1.0, np.nan, 2.0])
     with pytest.raises(ValueError, match="sample 0: contact in table row 1 has some but not all"):
-        from_dataframe(bad)
+        from_dataframe(bad, feature_columns=["a", "b"])
     with pytest.raises(ValueError, match="table row 2 has no sample id"):
-        from_dataframe(df.assign(sample=[1.0, 2.0, np.nan]))
+        from_dataframe(df.assign(sample=[1.0, 2.0, np.nan]), feature_columns=["a"])
     with pytest.raises(ValueError, match="no sample-id column 'trial'"):
         from_dataframe(df, sample_column="trial")
     with pytest.raises(ValueError, match="no column 'zz'"):
         from_dataframe(df, feature_columns=["zz"])
     with pytest.raises(ValueError, match="do not form a full array"):
-        from_dataframe(df.assign(**{"meta:o[0]": 1.0, "meta:o[2]": 2.0}))
+        from_dataframe(df.assign(**{"meta:o[0]": 1.0, "meta:o[2]": 2.0}), feature_columns=["a"])
     with pytest.raises(TypeError, match="pandas DataFrame"):
         from_dataframe({"sample": [0]})
     with pytest.raises(ValueError, match="non-finite"):
-        from_dataframe(df.assign(a=[1.0, np.inf, 2.0]))
+        from_dataframe(df.assign(a=[1.0, np.inf, 2.0]), feature_columns=["a"])
 
 
 def test_csv_user_file_with_options(tmp_path):
@@ -340,6 +340,11 @@ def test_csv_ambiguous_strings_need_a_dtype(tmp_path):
     )
     path = tmp_path / "codes.csv"
     write_contacts_csv(path, X)
-    assert read_contacts_csv(path).metadata["code"].dtype.kind == "f"  # documented limit
-    Y = read_contacts_csv(path, dtype={"meta:code": str})
-    _assert_same(X, Y)
+    # The typed header written by write_contacts_csv keeps "007" and "" as strings.
+    _assert_same(X, read_contacts_csv(path))
+    # A CSV from elsewhere (no header) stores no dtypes: the documented limit, and its way out.
+    lines = path.read_text().splitlines(keepends=True)
+    assert lines[0].startswith("# skcontact-table ")
+    path.write_text("".join(lines[1:]))
+    assert read_contacts_csv(path).metadata["code"].dtype.kind == "f"
+    _assert_same(X, read_contacts_csv(path, dtype={"meta:code": str}))

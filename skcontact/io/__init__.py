@@ -17,6 +17,7 @@ from ._mujoco import contacts_from_mujoco, record_contacts
 from ._npz import load_contact_sets, save_contact_sets
 from ._rosbag import GAZEBO_MSG_DEFINITIONS, read_rosbag_contacts
 from ._table import (
+    conventional_feature_columns,
     default_feature_columns,
     from_dataframe,
     read_contacts_csv,
@@ -32,6 +33,7 @@ _register_io_hooks(save=save_contact_sets, load=load_contact_sets, from_datafram
 __all__ = [
     "GAZEBO_MSG_DEFINITIONS",
     "contacts_from_mujoco",
+    "conventional_feature_columns",
     "default_feature_columns",
     "from_dataframe",
     "load_contact_sets",

@@ -14,14 +14,17 @@ as empty sets.
 
 from __future__ import annotations
 
+import json
+import os
 import re
 
 import numpy as np
 
-from .._contact_sets import ContactSets, check_contact_sets
+from .._contact_sets import ContactSets, _check_dense_ids, check_contact_sets
 from .._optional import import_optional
 
 __all__ = [
+    "conventional_feature_columns",
     "default_feature_columns",
     "from_dataframe",
     "read_contacts_csv",
@@ -140,12 +143,18 @@ def to_dataframe(X, columns=None, *, sample_column="sample", metadata=True, keep
         for name, arr in X.metadata.items():
             arr = np.asarray(arr)
             if arr.ndim == 1:
-                data[META_PREFIX + name] = arr[sample]
+                data[META_PREFIX + _escape_plain(name)] = arr[sample]
                 continue
             for index in np.ndindex(*arr.shape[1:]):
                 label = ",".join(map(str, index))
                 data[f"{META_PREFIX}{name}[{label}]"] = arr[(sample, *index)]
     return pd.DataFrame(data)
+
+
+def _escape_plain(name):
+    """Column label of 1-D metadata ``name``: a trailing ``"[]"`` keeps ``"x[0]"`` from reading
+    back as entry 0 of an array ``x`` (and ``"a[]"`` from losing its brackets)."""
+    return name + "[]" if name.endswith("]") else name
 
 
 def _is_numeric_dtype(pd, dtype):
@@ -154,14 +163,28 @@ def _is_numeric_dtype(pd, dtype):
 
 def _column_values(pd, series):
     """A metadata column as a plain NumPy array (strings as fixed-width unicode)."""
+    if isinstance(series.dtype, pd.DatetimeTZDtype):
+        raise TypeError(
+            f"column {series.name!r} holds time-zone-aware datetimes, which NumPy metadata cannot "
+            "keep exactly; convert them first, e.g. df[col].dt.tz_convert(None)."
+        )
+    if pd.api.types.is_datetime64_dtype(series.dtype) or pd.api.types.is_timedelta64_dtype(
+        series.dtype
+    ):
+        return series.to_numpy()
     if _is_numeric_dtype(pd, series.dtype):
-        if series.isna().any() and not pd.api.types.is_float_dtype(series.dtype):
+        if series.isna().any() and not (
+            pd.api.types.is_float_dtype(series.dtype) or pd.api.types.is_complex_dtype(series.dtype)
+        ):
             return series.to_numpy(dtype=np.float64, na_value=np.nan)
         return series.to_numpy()
     if len(series) == 0 and series.dtype == object:
         return np.empty(0)  # an empty untyped column (e.g. from a CSV without rows)
     missing = series.isna().to_numpy()
     raw = series.to_numpy(dtype=object)
+    present = [v for v, m in zip(raw, missing) if not m]
+    if present and all(isinstance(v, bytes) for v in present):
+        return np.array([b"" if m else v for v, m in zip(raw, missing)], dtype=bytes)
     return np.array(["" if m else str(v) for v, m in zip(raw, missing)], dtype=str)
 
 
@@ -173,7 +196,9 @@ def _group_metadata_columns(columns):
         prefixed = label.startswith(META_PREFIX)
         name = label[len(META_PREFIX) :] if prefixed else label
         match = _INDEXED.match(name) if prefixed else None
-        if match:
+        if prefixed and name.endswith("[]"):
+            key, index = name[:-2], ()  # an escaped plain name, see _escape_plain
+        elif match:
             key = match["name"]
             index = tuple(int(i) for i in match["index"].split(","))
         else:
@@ -209,6 +234,8 @@ def _per_sample(values, ids, n, column):
     same = ref == values
     if values.dtype.kind in "fc":
         same |= np.isnan(ref) & np.isnan(values)
+    elif values.dtype.kind in "mM":
+        same |= np.isnat(ref) & np.isnat(values)
     if not np.all(same):
         row = int(np.flatnonzero(~same)[0])
         raise ValueError(
@@ -220,10 +247,116 @@ def _per_sample(values, ids, n, column):
         return values[first]
     if values.dtype.kind in "US":
         out = np.zeros(n, dtype=values.dtype)
+    elif values.dtype.kind in "mM":
+        out = np.full(
+            n, np.datetime64("NaT") if values.dtype.kind == "M" else np.timedelta64("NaT")
+        )
+        out = out.astype(values.dtype)
+    elif values.dtype.kind in "fc":
+        out = np.full(n, np.nan, dtype=values.dtype)
     else:
         out = np.full(n, np.nan)
     out[present] = values[first[present]]
     return out
+
+
+def conventional_feature_columns(columns):
+    """The conventional contact-feature columns present in a table, or ``None``.
+
+    Positions ``x, y, z``, followed by as many of the blocks ``nx, ny, nz`` (normals),
+    ``fx, fy, fz`` (forces) and ``tx, ty, tz`` (torques) as are present in that order
+    (the names :func:`default_feature_columns` writes); failing that, ``f0, f1, ...``
+    as far as they go.
+
+    Parameters
+    ----------
+    columns : iterable of str
+        The table's column names.
+
+    Returns
+    -------
+    list of str or None
+        The feature columns, in order, or ``None`` when the table has neither ``x, y, z``
+        nor ``f0``.
+
+    Examples
+    --------
+    >>> from skcontact.io import conventional_feature_columns
+    >>> conventional_feature_columns(["grasp", "x", "y", "z", "nx", "ny", "nz", "label"])
+    ['x', 'y', 'z', 'nx', 'ny', 'nz']
+    >>> conventional_feature_columns(["grasp", "px", "py"]) is None
+    True
+    """
+    present = set(columns)
+    found = []
+    for block in _BLOCKS:
+        if not present.issuperset(block):
+            break
+        found.extend(block)
+    if found:
+        return found
+    j = 0
+    while f"f{j}" in present:
+        found.append(f"f{j}")
+        j += 1
+    return found or None
+
+
+def _default_features(columns, sample_column):
+    found = conventional_feature_columns(c for c in columns if c != sample_column)
+    if found is None:
+        raise ValueError(
+            "the table has none of the conventional feature columns (x, y, z[, nx, ny, nz, ...] "
+            f"or f0, f1, ...); its columns are {columns}. Name the contact features with "
+            "feature_columns=[...]; every other column is read as per-sample metadata."
+        )
+    return found
+
+
+def _sample_positions(pd, raw_ids, ids_mode, n_samples, sample_column):
+    """``(ids, n, id_metadata)``: each row's sample position and the ids to keep, if any."""
+    missing = raw_ids.isna().to_numpy()
+    if missing.any():
+        raise ValueError(f"table row {int(np.flatnonzero(missing)[0])} has no sample id.")
+    ids_float = None
+    if len(raw_ids) == 0 or (
+        pd.api.types.is_numeric_dtype(raw_ids.dtype)
+        and not pd.api.types.is_bool_dtype(raw_ids.dtype)
+        and not pd.api.types.is_complex_dtype(raw_ids.dtype)
+    ):
+        ids_float = raw_ids.to_numpy(dtype=np.float64)
+    positions = ids_float is not None and (
+        ids_float.size == 0 or (np.all(ids_float >= 0) and np.all(ids_float == np.round(ids_float)))
+    )
+    if ids_mode == "positions" and not positions:
+        raise ValueError(
+            f"ids='positions' needs non-negative integer sample ids in column {sample_column!r}; "
+            "use ids='labels' (or 'auto') for other ids."
+        )
+    if positions and ids_mode != "labels":
+        ids = ids_float.astype(np.int64)
+        n = int(ids.max()) + 1 if ids.size else 0
+        if n_samples is not None:
+            if n_samples < n:
+                raise ValueError(
+                    f"n_samples={n_samples} is smaller than the largest sample id + 1 ({n})."
+                )
+            n = int(n_samples)
+        else:
+            _check_dense_ids(n, ids.size, f"the integer sample ids in column {sample_column!r}")
+        return ids, n, None
+    if n_samples is not None:
+        raise ValueError(
+            "n_samples applies only to non-negative integer sample ids used as positions; "
+            "other ids are numbered in order of first appearance."
+        )
+    codes, _ = pd.factorize(raw_ids, sort=False)
+    ids = np.asarray(codes, dtype=np.int64)
+    # Codes count up in order of first appearance, so the first row of each code, in code
+    # order, holds the samples' original ids (with their original dtype).
+    _, first = np.unique(ids, return_index=True)
+    id_metadata = _column_values(pd, raw_ids.iloc[first].reset_index(drop=True))
+    return ids, int(first.size), id_metadata
 
 
 def from_dataframe(
@@ -233,29 +366,44 @@ def from_dataframe(
     feature_columns=None,
     metadata_columns=None,
     n_samples=None,
+    ids="auto",
 ):
     """Build contact sets from a long :class:`pandas.DataFrame`, one row per contact.
+
+    The defaults are safe for users' own tables: only named (or conventionally named)
+    columns become contact features; every other column is per-sample metadata, so a
+    ``label`` column never silently becomes a feature.
 
     Parameters
     ----------
     df : pandas.DataFrame
         The table. Rows of one sample keep their order.
     sample_column : str, default="sample"
-        Column holding each row's sample id. Non-negative integer ids are sample positions
-        (ids without rows become empty sets, as in :meth:`ContactSets.from_table`). Any other
-        ids (strings, negative numbers) are numbered in order of first appearance, and the
-        original ids are stored as metadata ``sample_column``.
+        Column holding each row's sample id. Any hashable ids work.
     feature_columns : list of str, default=None
-        Contact feature columns, in order; default: every column that is neither the sample
-        column nor a metadata column. They must be numeric.
+        Contact feature columns, in order. They must be numeric. Default: the conventional
+        names when present (``x, y, z``, then ``nx, ny, nz``, ``fx, fy, fz``, ``tx, ty, tz``
+        as present, see :func:`conventional_feature_columns`; else ``f0, f1, ...``);
+        without them a ``ValueError`` lists the columns and asks for ``feature_columns``.
     metadata_columns : list of str, default=None
-        Per-sample columns (constant within a sample) to store as metadata; default: the
-        columns whose names start with ``"meta:"`` (the prefix is removed, and
-        ``"meta:<name>[i,j]"`` columns are reassembled into one array per name). Columns given
-        explicitly keep their names verbatim. String columns become fixed-width unicode
-        arrays; samples without rows get NaN (numbers) or ``""`` (strings).
+        Per-sample columns (constant within a sample) to store as metadata. Default: every
+        column that is neither the sample column nor a feature column. Columns named
+        ``"meta:<name>"`` (as written by :func:`to_dataframe`) lose the prefix, and
+        ``"meta:<name>[i,j]"`` columns are reassembled into one array per name; other
+        columns keep their names verbatim. Dtypes are kept (ints of any width, floats,
+        booleans, complex, datetimes); strings become fixed-width unicode arrays and bytes
+        fixed-width bytes arrays. Samples without rows get NaN (numbers), NaT (datetimes)
+        or ``""`` (strings). With an explicit list, the columns not named are ignored.
     n_samples : int, default=None
-        Total number of samples for integer ids (default ``max(id) + 1``).
+        Total number of samples when the ids are positions (default ``max(id) + 1``).
+    ids : {"auto", "labels", "positions"}, default="auto"
+        How sample ids map to samples. ``"labels"``: samples are numbered in order of first
+        appearance of their id, and the original ids (with their dtype) are stored as
+        metadata ``sample_column``. ``"positions"``: ids are non-negative integer sample
+        positions, ids without rows become empty sets (the layout :func:`to_dataframe`
+        writes). ``"auto"``: positions for non-negative integer ids, labels otherwise
+        (strings, negative or fractional numbers). Positions that would create more than
+        ``max(n_rows, 1000)`` empty sets are refused unless ``n_samples`` is given.
 
     Returns
     -------
@@ -266,85 +414,61 @@ def from_dataframe(
     Raises
     ------
     ValueError
-        If a column is missing, a feature column is not numeric, a sample id is missing, a
-        contact is partly NaN or infinite, or a metadata column varies within a sample; the
-        message names the sample and the column.
+        If a column is missing, no feature column is named or conventional, a feature
+        column is not numeric, a sample id is missing, a contact is partly NaN or infinite,
+        a metadata column varies within a sample, or integer ids would create a huge number
+        of empty sets; the message names the sample and the column.
+    TypeError
+        If ``df`` is not a DataFrame, or a column holds values that metadata cannot keep
+        exactly (time-zone-aware datetimes).
 
     See Also
     --------
     to_dataframe : The inverse.
-    skcontact.ContactSets.from_table : The array-level constructor used underneath.
+    skcontact.ContactSets.from_table : The same import as a ``ContactSets`` constructor.
 
     Examples
     --------
     >>> import pandas as pd
     >>> from skcontact.io import from_dataframe
     >>> df = pd.DataFrame({"trial": ["b", "a", "b"], "x": [0.0, 1.0, 2.0],
-    ...                    "y": [0.0, 0.0, 0.0], "label": [1, 0, 1]})
-    >>> X = from_dataframe(df, sample_column="trial", feature_columns=["x", "y"],
-    ...                    metadata_columns=["label"])
-    >>> X.counts.tolist(), X.metadata["trial"].tolist(), X.metadata["label"].tolist()
-    ([2, 1], ['b', 'a'], [1, 0])
+    ...                    "y": [0.0, 0.0, 0.0], "z": [0.0, 0.5, 0.0], "label": [1, 0, 1]})
+    >>> X = from_dataframe(df, sample_column="trial")
+    >>> X.n_features, X.counts.tolist()
+    (3, [2, 1])
+    >>> X.metadata["trial"].tolist(), X.metadata["label"].tolist()
+    (['b', 'a'], [1, 0])
     """
     pd = _import_pandas()
     if not isinstance(df, pd.DataFrame):
         raise TypeError(f"df must be a pandas DataFrame, got {type(df).__name__}.")
+    if ids not in ("auto", "labels", "positions"):
+        raise ValueError(f"ids must be 'auto', 'labels' or 'positions', got {ids!r}.")
     columns = list(df.columns)
     if sample_column not in columns:
         raise ValueError(f"table has no sample-id column {sample_column!r}; columns: {columns}.")
-    if metadata_columns is None:
-        metadata_columns = [c for c in columns if str(c).startswith(META_PREFIX)]
-    else:
-        metadata_columns = list(metadata_columns)
     if feature_columns is None:
-        feature_columns = [c for c in columns if c != sample_column and c not in metadata_columns]
+        feature_columns = _default_features(columns, sample_column)
     else:
         feature_columns = list(feature_columns)
+    if metadata_columns is None:
+        metadata_columns = [c for c in columns if c != sample_column and c not in feature_columns]
+    else:
+        metadata_columns = list(metadata_columns)
     for col in [*feature_columns, *metadata_columns]:
         if col not in columns:
             raise ValueError(f"table has no column {col!r}; columns: {columns}.")
     if not feature_columns:
-        raise ValueError("table has no feature columns.")
+        raise ValueError("feature_columns is empty; name at least one contact feature column.")
     for col in feature_columns:
-        if len(df) and not _is_numeric_dtype(pd, df[col].dtype):
+        dtype = df[col].dtype
+        if len(df) and (not _is_numeric_dtype(pd, dtype) or pd.api.types.is_complex_dtype(dtype)):
             raise ValueError(
-                f"feature column {col!r} has dtype {df[col].dtype}, not numeric; pass it in "
+                f"feature column {col!r} has dtype {dtype}, not real numbers; pass it in "
                 "metadata_columns (per-sample values) or leave it out of feature_columns."
             )
 
-    raw_ids = df[sample_column]
-    missing = raw_ids.isna().to_numpy()
-    if missing.any():
-        raise ValueError(f"table row {int(np.flatnonzero(missing)[0])} has no sample id.")
-    id_metadata = None
-    ids_float = None
-    if len(raw_ids) == 0 or (
-        pd.api.types.is_numeric_dtype(raw_ids.dtype)
-        and not pd.api.types.is_bool_dtype(raw_ids.dtype)
-    ):
-        ids_float = raw_ids.to_numpy(dtype=np.float64)
-    if ids_float is not None and (
-        ids_float.size == 0 or (np.all(ids_float >= 0) and np.all(ids_float == np.round(ids_float)))
-    ):
-        ids = ids_float.astype(np.int64)
-        n = int(ids.max()) + 1 if ids.size else 0
-        if n_samples is not None:
-            if n_samples < n:
-                raise ValueError(
-                    f"n_samples={n_samples} is smaller than the largest sample id + 1 ({n})."
-                )
-            n = int(n_samples)
-    else:
-        if n_samples is not None:
-            raise ValueError(
-                "n_samples applies only to non-negative integer sample ids; other ids are "
-                "numbered in order of first appearance."
-            )
-        codes, uniques = pd.factorize(raw_ids, sort=False)
-        ids = np.asarray(codes, dtype=np.int64)
-        n = len(uniques)
-        id_metadata = _column_values(pd, pd.Series(uniques))
-
+    ids_, n, id_metadata = _sample_positions(pd, df[sample_column], ids, n_samples, sample_column)
     values = df[feature_columns].to_numpy(dtype=np.float64, na_value=np.nan)
     nan = np.isnan(values)
     placeholder = nan.all(axis=1)
@@ -352,14 +476,14 @@ def from_dataframe(
     if partial.any():
         row = int(np.flatnonzero(partial)[0])
         raise ValueError(
-            f"sample {int(ids[row])}: contact in table row {row} has some but not all features "
+            f"sample {int(ids_[row])}: contact in table row {row} has some but not all features "
             "NaN (an all-NaN row marks an empty set)."
         )
 
     metadata = {}
     for name, (shape, entries) in _group_metadata_columns(metadata_columns).items():
         parts = {
-            index: _per_sample(_column_values(pd, df[col]), ids, n, col) for index, col in entries
+            index: _per_sample(_column_values(pd, df[col]), ids_, n, col) for index, col in entries
         }
         if shape == ():
             metadata[name] = parts[()]
@@ -378,15 +502,55 @@ def from_dataframe(
         metadata.setdefault(str(sample_column), id_metadata)
     keep = ~placeholder
     return ContactSets.from_table(
-        values[keep], sample_ids=ids[keep], n_samples=n, metadata=metadata
+        values[keep], sample_ids=ids_[keep], n_samples=n, metadata=metadata
     )
+
+
+_CSV_HEADER = "# skcontact-table "
+
+
+def _csv_frame(X, columns, sample_column, metadata):
+    """The DataFrame to write as CSV, and the typed header that restores its dtypes."""
+    df = to_dataframe(X, columns, sample_column=sample_column, metadata=metadata)
+    dtypes = {}
+    for col in df.columns:
+        dtype = df[col].dtype
+        if not isinstance(dtype, np.dtype) or dtype.kind == "O":
+            values = df[col].to_numpy()
+            kind = np.asarray(values.tolist()).dtype.kind if len(values) else "U"
+            if kind == "S":
+                dtypes[col] = "bytes"
+                df[col] = [v.hex() for v in values]  # bytes as hex: exact, any content
+            else:
+                dtypes[col] = "str"
+            continue
+        np_dtype = np.dtype(dtype)
+        if np_dtype.kind in "mM":
+            dtypes[col] = np_dtype.str
+            df[col] = (
+                np.datetime_as_string(df[col].to_numpy())
+                if np_dtype.kind == "M"
+                else (df[col].to_numpy().astype(np.int64).astype(str))
+            )
+        elif np_dtype.kind in "biuf":
+            dtypes[col] = np_dtype.str
+        else:
+            raise TypeError(
+                f"column {col!r} has dtype {np_dtype}, which a CSV file cannot store exactly; "
+                "write the data with skcontact.io.save_contact_sets (.npz), or convert the "
+                "metadata (e.g. complex to two real arrays) first."
+            )
+    return df, dtypes
 
 
 def write_contacts_csv(path, X, columns=None, *, sample_column="sample", metadata=True):
     """Write contact sets to a CSV file in the long-table layout of :func:`to_dataframe`.
 
-    Floats are written with full precision (the round trip is exact), empty sets as one
-    row of empty fields.
+    The round trip through :func:`read_contacts_csv` is exact, dtypes included: the first
+    line is a comment ``# skcontact-table {...}`` holding each column's dtype (JSON), floats
+    are written with full precision, bytes as hexadecimal, datetimes as ISO 8601 strings, and
+    empty sets as one row of empty fields. Dtypes a CSV cannot store exactly (complex,
+    objects) are refused.
 
     Parameters
     ----------
@@ -401,6 +565,11 @@ def write_contacts_csv(path, X, columns=None, *, sample_column="sample", metadat
     metadata : bool, default=True
         Write per-sample metadata columns (``"meta:<name>"``).
 
+    Raises
+    ------
+    TypeError
+        If a metadata array has a dtype that CSV cannot keep exactly (e.g. complex).
+
     See Also
     --------
     read_contacts_csv : The inverse.
@@ -413,14 +582,73 @@ def write_contacts_csv(path, X, columns=None, *, sample_column="sample", metadat
     >>> buf = io.StringIO()
     >>> write_contacts_csv(buf, [np.array([[0.5, 0.25, 1.0]])])
     >>> print(buf.getvalue().strip())
+    # skcontact-table {"version": 1, "dtypes": {"sample": "<i8", "x": "<f8", "y": "<f8", "z": "<f8"}}
     sample,x,y,z
     0,0.5,0.25,1.0
     >>> _ = buf.seek(0)
     >>> read_contacts_csv(buf).counts.tolist()
     [1]
     """
-    df = to_dataframe(X, columns, sample_column=sample_column, metadata=metadata)
-    df.to_csv(path, index=False, float_format=None)
+    df, dtypes = _csv_frame(X, columns, sample_column, metadata)
+    header = _CSV_HEADER + json.dumps({"version": 1, "dtypes": dtypes}) + "\n"
+    if isinstance(path, str | os.PathLike):
+        with open(path, "w", encoding="utf-8", newline="") as handle:
+            handle.write(header)
+            df.to_csv(handle, index=False, float_format=None)
+    else:
+        path.write(header)
+        df.to_csv(path, index=False, float_format=None)
+
+
+def _read_csv_header(handle, where):
+    """The column dtypes of a file written by :func:`write_contacts_csv`, else ``None``."""
+    start = handle.tell()
+    line = handle.readline()
+    if isinstance(line, bytes):
+        line = line.decode("utf-8", errors="replace")
+    if not line.startswith(_CSV_HEADER):
+        handle.seek(start)
+        return None
+    try:
+        header = json.loads(line[len(_CSV_HEADER) :])
+        dtypes = header["dtypes"]
+        if not isinstance(dtypes, dict) or not all(isinstance(v, str) for v in dtypes.values()):
+            raise TypeError("dtypes must map column names to strings")
+    except (ValueError, TypeError, KeyError) as exc:
+        raise ValueError(f"{where}: malformed skcontact-table header line ({exc}).") from None
+    if header.get("version") != 1:
+        raise ValueError(
+            f"{where} uses skcontact table version {header.get('version')!r}; this version "
+            "of skcontact reads version 1. Upgrade skcontact to read it."
+        )
+    return dtypes
+
+
+def _apply_csv_dtypes(pd, df, dtypes, where):
+    for col, spec in dtypes.items():
+        if col not in df.columns:
+            raise ValueError(f"{where}: the header names a column {col!r} the table lacks.")
+        try:
+            if spec == "str":
+                df[col] = df[col].astype(object).where(df[col].notna(), "")
+            elif spec == "bytes":
+                df[col] = [bytes.fromhex(v) if isinstance(v, str) else b"" for v in df[col]]
+            else:
+                dtype = np.dtype(spec)
+                if dtype.kind in "mM":
+                    raw = df[col].astype(object).where(df[col].notna(), "NaT").to_numpy()
+                    if dtype.kind == "M":
+                        df[col] = pd.Series(np.array(raw.tolist(), dtype=dtype), index=df.index)
+                    else:
+                        arr = np.array([int(v) if v != "NaT" else 0 for v in raw], np.int64)
+                        arr = arr.view(dtype)
+                        arr[raw == "NaT"] = np.timedelta64("NaT")
+                        df[col] = pd.Series(arr, index=df.index)
+        except (ValueError, TypeError) as exc:
+            raise ValueError(
+                f"{where}: column {col!r} does not hold {spec} values ({exc})."
+            ) from None
+    return df
 
 
 def read_contacts_csv(
@@ -430,6 +658,7 @@ def read_contacts_csv(
     feature_columns=None,
     metadata_columns=None,
     n_samples=None,
+    ids="auto",
     **read_csv_kwargs,
 ):
     """Read contact sets from a long-table CSV file (one row per contact).
@@ -437,16 +666,17 @@ def read_contacts_csv(
     Parameters
     ----------
     path : str, path-like or file-like
-        The CSV file, with a header row.
-    sample_column, feature_columns, metadata_columns, n_samples
+        The CSV file, with a header row. A first line ``# skcontact-table {...}`` (written
+        by :func:`write_contacts_csv`) restores every column's dtype exactly.
+    sample_column, feature_columns, metadata_columns, n_samples, ids
         As in :func:`from_dataframe`.
     **read_csv_kwargs
         Passed to :func:`pandas.read_csv` (e.g. ``sep=";"``, ``dtype={...}``). By default
         only empty fields are read as missing (``"NA"`` or ``"null"`` stay strings), and
-        a missing string metadata value is read back as ``""``. CSV stores no dtypes: a
-        string column whose values all look like numbers (``"007"``) or are all empty reads
-        back as numbers unless given ``dtype={"meta:<name>": str}``; ``.npz``
-        (:func:`save_contact_sets`) and Parquet keep dtypes exactly.
+        a missing string metadata value is read back as ``""``. A CSV file from elsewhere
+        (without the skcontact header) stores no dtypes: a string column whose values all
+        look like numbers (``"007"``) or are all empty reads back as numbers unless given
+        ``dtype={"<column>": str}``.
 
     Returns
     -------
@@ -468,22 +698,45 @@ def read_contacts_csv(
     [2, 0, 1]
     """
     pd = _import_pandas()
-    read_csv_kwargs.setdefault("keep_default_na", False)
-    read_csv_kwargs.setdefault("na_values", [""])
-    df = pd.read_csv(path, **read_csv_kwargs)
+    if isinstance(path, str | os.PathLike):
+        with open(path, encoding="utf-8", newline="") as handle:
+            df = _read_csv(pd, handle, repr(os.fspath(path)), read_csv_kwargs)
+    else:
+        df = _read_csv(pd, path, repr(getattr(path, "name", path)), read_csv_kwargs)
     return from_dataframe(
         df,
         sample_column=sample_column,
         feature_columns=feature_columns,
         metadata_columns=metadata_columns,
         n_samples=n_samples,
+        ids=ids,
     )
+
+
+def _read_csv(pd, handle, where, read_csv_kwargs):
+    dtypes = _read_csv_header(handle, where)
+    kwargs = dict(read_csv_kwargs)
+    kwargs.setdefault("keep_default_na", False)
+    if dtypes is None:
+        kwargs.setdefault("na_values", [""])
+        return pd.read_csv(handle, **kwargs)
+    text = {c for c, spec in dtypes.items() if spec in ("str", "bytes") or spec[1:2] in "mM"}
+    typed = {c: (str if c in text else np.dtype(spec)) for c, spec in dtypes.items()}
+    typed.update(kwargs.pop("dtype", None) or {})
+    # Only numeric columns have missing values; an empty string field stays "".
+    kwargs.setdefault("na_values", {c: [""] for c in dtypes if c not in text})
+    try:
+        df = pd.read_csv(handle, dtype=typed, **kwargs)
+    except (ValueError, TypeError, OverflowError) as exc:
+        raise ValueError(f"{where}: the values do not match the header's dtypes ({exc}).") from None
+    return _apply_csv_dtypes(pd, df, dtypes, where)
 
 
 def write_contacts_parquet(path, X, columns=None, *, sample_column="sample", metadata=True):
     """Write contact sets to a Parquet file (long-table layout of :func:`to_dataframe`).
 
-    Requires ``pyarrow``. Parquet keeps dtypes exactly (ints, floats, booleans, strings).
+    Requires ``pyarrow``. Parquet keeps dtypes natively (ints and floats of every width,
+    booleans, strings, bytes, datetimes); complex metadata is refused.
 
     Parameters
     ----------
@@ -514,11 +767,24 @@ def write_contacts_parquet(path, X, columns=None, *, sample_column="sample", met
     _import_pandas()
     _require_pyarrow()
     df = to_dataframe(X, columns, sample_column=sample_column, metadata=metadata)
+    for col in df.columns:
+        if getattr(df[col].dtype, "kind", "O") == "c":
+            raise TypeError(
+                f"column {col!r} is complex, which Parquet cannot store; write the data with "
+                "skcontact.io.save_contact_sets (.npz), or store real and imaginary parts as "
+                "two metadata arrays."
+            )
     df.to_parquet(path, index=False, engine="pyarrow")
 
 
 def read_contacts_parquet(
-    path, *, sample_column="sample", feature_columns=None, metadata_columns=None, n_samples=None
+    path,
+    *,
+    sample_column="sample",
+    feature_columns=None,
+    metadata_columns=None,
+    n_samples=None,
+    ids="auto",
 ):
     """Read contact sets from a long-table Parquet file. Requires ``pyarrow``.
 
@@ -526,7 +792,7 @@ def read_contacts_parquet(
     ----------
     path : str, path-like or file-like
         The Parquet file.
-    sample_column, feature_columns, metadata_columns, n_samples
+    sample_column, feature_columns, metadata_columns, n_samples, ids
         As in :func:`from_dataframe`.
 
     Returns
@@ -556,4 +822,5 @@ def read_contacts_parquet(
         feature_columns=feature_columns,
         metadata_columns=metadata_columns,
         n_samples=n_samples,
+        ids=ids,
     )
