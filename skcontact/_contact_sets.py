@@ -243,28 +243,41 @@ class ContactSets(_SampleRows):
     ):
         """Build from a long table with one row per contact.
 
+        A pandas DataFrame is read by :func:`skcontact.io.from_dataframe`, with its safe
+        defaults: the contact features are the conventionally named columns (``x, y, z``,
+        then ``nx, ny, nz`` and so on) unless ``feature_columns`` names them, and every other
+        column becomes per-sample metadata, never a feature. String (or any other
+        non-position) sample ids number the samples in order of first appearance and are kept
+        as metadata ``sample_column`` with their dtype.
+
         Parameters
         ----------
         table : pandas.DataFrame or array-like of shape (n_contacts_total, n_features)
             The contacts. For a DataFrame, ``sample_column`` holds the sample id of each row
-            and ``feature_columns`` (default: all other columns, in order) the features.
+            and ``feature_columns`` the features; a plain array holds the features only.
         sample_ids : array-like of int of shape (n_contacts_total,), default=None
             Sample id of each row when ``table`` is a plain array. Ids must be non-negative
-            integers; samples are ordered by id.
+            integers; they are sample positions (ids without rows become empty sets, at most
+            ``max(n_rows, 1000)`` of them unless ``n_samples`` is given).
         sample_column : str, default="sample"
             Name of the sample-id column of a DataFrame.
         feature_columns : list of str, default=None
-            Feature columns of a DataFrame.
+            Feature columns of a DataFrame; default: the conventional names present (an error
+            lists the columns when there are none).
         n_samples : int, default=None
-            Total number of samples; ids without rows become empty sets. Defaults to
-            ``max(id) + 1``.
+            Total number of samples for integer position ids; ids without rows become empty
+            sets. Defaults to ``max(id) + 1``.
         metadata : mapping of str to array-like, default=None
-            Per-sample metadata.
+            Per-sample metadata (added to the metadata columns of a DataFrame).
 
         Returns
         -------
         ContactSets
             The packed sets; within a sample the table's row order is kept.
+
+        See Also
+        --------
+        skcontact.io.from_dataframe : The DataFrame import, with all its options.
 
         Examples
         --------
@@ -273,6 +286,12 @@ class ContactSets(_SampleRows):
         >>> X = ContactSets.from_table(np.eye(3), sample_ids=[1, 1, 0])
         >>> X.counts.tolist()
         [1, 2]
+        >>> import pandas as pd
+        >>> df = pd.DataFrame({"grasp": ["g1", "g1", "g0"], "x": [0.0, 0.1, 0.2],
+        ...                    "y": [0.0] * 3, "z": [0.0] * 3, "label": [1, 1, 0]})
+        >>> X = ContactSets.from_table(df, sample_column="grasp")
+        >>> X.n_features, X.metadata["grasp"].tolist(), X.metadata["label"].tolist()
+        (3, ['g1', 'g0'], [1, 0])
         """
         if hasattr(table, "columns") and hasattr(table, "to_numpy"):
             if sample_ids is not None:

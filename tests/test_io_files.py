@@ -348,3 +348,34 @@ def test_csv_ambiguous_strings_need_a_dtype(tmp_path):
     path.write_text("".join(lines[1:]))
     assert read_contacts_csv(path).metadata["code"].dtype.kind == "f"
     _assert_same(X, read_contacts_csv(path, dtype={"meta:code": str}))
+
+
+def test_users_table_with_string_ids_label_and_extra_column_documented_call():
+    # Issue #21: the label must never become a feature; ids, label and extra column are kept.
+    rng = np.random.default_rng(3)
+    grasps = ["g002", "g000", "g002", "g001", "g000", "g002"]
+    label = {"g000": 1, "g001": 0, "g002": 1}
+    df = pd.DataFrame(
+        {
+            "grasp": grasps,
+            **{c: rng.normal(size=6) for c in ["x", "y", "z", "nx", "ny", "nz"]},
+            "label": np.array([label[g] for g in grasps], dtype=np.int8),
+            "operator": ["ann" if g != "g001" else "bob" for g in grasps],
+        }
+    )
+    X = ContactSets.from_table(df, sample_column="grasp")  # the README's call
+    assert X.n_features == 6
+    order, sets = _reference_sets(df, "grasp", ["x", "y", "z", "nx", "ny", "nz"])
+    assert order == ["g002", "g000", "g001"]  # order of first appearance
+    for got, want in zip(X, sets):
+        np.testing.assert_array_equal(got, want)
+    assert X.metadata["grasp"].tolist() == order and X.metadata["grasp"].dtype.kind == "U"
+    assert X.metadata["label"].tolist() == [1, 1, 0] and X.metadata["label"].dtype == np.int8
+    assert X.metadata["operator"].tolist() == ["ann", "ann", "bob"]
+    assert X.metadata["operator"].dtype.kind == "U"
+    assert sorted(X.metadata) == ["grasp", "label", "operator"]
+    # Integer ids keep their dtype too when used as labels.
+    Y = from_dataframe(
+        df.assign(grasp=[int(g[1:]) + 10 for g in grasps]), sample_column="grasp", ids="labels"
+    )
+    assert Y.metadata["grasp"].tolist() == [12, 10, 11] and Y.metadata["grasp"].dtype == np.int64

@@ -147,3 +147,132 @@ def test_max_bytes_limits_what_is_loaded(tmp_path):
     np.testing.assert_array_equal(load_contact_sets(path, max_bytes=None).points, X.points)
     with pytest.raises(ValueError, match="max_bytes must be"):
         load_contact_sets(path, max_bytes=-1)
+
+
+# ---------------------------------------------------------------- tables: exact or refuse
+pd = pytest.importorskip("pandas")  # a third-party extra, not skcontact's own module
+
+
+def _tricky():
+    """One metadata array per reproducer of issue #20, item 2."""
+    return ContactSets.from_list(
+        [np.full((2, 3), 0.1), np.empty((0, 3)), np.ones((1, 3))],
+        metadata={
+            "code": np.array(["007", "042", "7"]),  # numeric-looking strings
+            "blank": np.array(["", "", ""]),  # all-empty strings
+            "f32": np.array([0.1, 0.2, 1e-8], dtype=np.float32),
+            "i8": np.array([-128, 0, 127], dtype=np.int8),
+            "raw": np.array([b"x", b"\x00\xffz", b""], dtype=bytes),
+            "when": np.array(["2024-01-02T03:04:05", "NaT", "1970-01-01"], dtype="M8[s]"),
+            "x[0]": np.array([1.0, 2.0, 3.0]),  # a plain name that looks indexed
+            "a[]": np.array([4, 5, 6]),
+            "grid": np.arange(6).reshape(3, 2),  # a real indexed array, for contrast
+        },
+    )
+
+
+def _assert_exact(X, Y):
+    assert len(X) == len(Y)
+    np.testing.assert_array_equal(X.offsets, Y.offsets)
+    np.testing.assert_array_equal(X.points, Y.points)
+    assert sorted(X.metadata) == sorted(Y.metadata)
+    for key, value in X.metadata.items():
+        other = Y.metadata[key]
+        assert other.dtype == value.dtype, (key, other.dtype, value.dtype)
+        np.testing.assert_array_equal(other, value, err_msg=key)
+
+
+def _via_csv(X, tmp_path):
+    from skcontact.io import read_contacts_csv, write_contacts_csv
+
+    write_contacts_csv(tmp_path / "t.csv", X)
+    return read_contacts_csv(tmp_path / "t.csv")
+
+
+def _via_parquet(X, tmp_path):
+    pytest.importorskip("pyarrow")
+    from skcontact.io import read_contacts_parquet, write_contacts_parquet
+
+    write_contacts_parquet(tmp_path / "t.parquet", X)
+    return read_contacts_parquet(tmp_path / "t.parquet")
+
+
+def _via_dataframe(X, tmp_path):
+    from skcontact.io import from_dataframe, to_dataframe
+
+    return from_dataframe(to_dataframe(X))
+
+
+@pytest.mark.parametrize("trip", [_via_dataframe, _via_csv, _via_parquet])
+def test_table_round_trips_keep_values_and_dtypes(trip, tmp_path):
+    X = _tricky()
+    Y = trip(X, tmp_path)
+    if trip is _via_parquet:
+        # Parquet stores datetimes with its own unit; the instants are kept exactly.
+        when = Y.metadata.pop("when")
+        np.testing.assert_array_equal(when.astype("M8[s]"), X.metadata["when"])
+        X.metadata.pop("when")
+    _assert_exact(X, Y)
+
+
+def test_csv_in_memory_round_trip_and_empty_dataset(tmp_path):
+    import io as _io
+
+    from skcontact.io import read_contacts_csv, write_contacts_csv
+
+    X = _tricky()
+    buf = _io.StringIO()
+    write_contacts_csv(buf, X)
+    buf.seek(0)
+    _assert_exact(X, read_contacts_csv(buf))
+    # Without rows, the header still tells numbers from text (string widths are unknown).
+    empty = _via_csv(X[np.array([], dtype=int)], tmp_path)
+    assert len(empty) == 0 and empty.n_features == 3
+    for key in ["code", "blank", "f32", "i8", "when", "x[0]", "grid"]:
+        assert empty.metadata[key].dtype.kind == X.metadata[key].dtype.kind, key
+    assert empty.metadata["f32"].dtype == np.float32 and empty.metadata["i8"].dtype == np.int8
+
+
+def test_complex_metadata_is_kept_or_refused(tmp_path):
+    X = ContactSets.from_list([np.ones((1, 3))], metadata={"z": np.array([1 + 2j])})
+    _assert_exact(X, _via_dataframe(X, tmp_path))
+    with pytest.raises(TypeError, match="'meta:z'.*CSV file cannot store"):
+        _via_csv(X, tmp_path)
+    pytest.importorskip("pyarrow")
+    with pytest.raises(TypeError, match="'meta:z' is complex.*Parquet"):
+        _via_parquet(X, tmp_path)
+
+
+def test_huge_integer_id_does_not_build_millions_of_empty_sets(tmp_path):
+    from skcontact.io import read_contacts_csv
+
+    path = tmp_path / "huge.csv"
+    path.write_text("sample,x,y,z\n50000000,0.1,0.2,0.3\n")
+    assert path.stat().st_size < 60
+    with pytest.raises(ValueError, match=r"up to 50000000 but the table has only 1 rows"):
+        read_contacts_csv(path)
+    X = read_contacts_csv(path, ids="labels")
+    assert X.counts.tolist() == [1] and X.metadata["sample"].tolist() == [50000000]
+    assert X.metadata["sample"].dtype == np.int64
+    with pytest.raises(ValueError, match="up to 50000000"):
+        ContactSets.from_table(np.zeros((1, 3)), sample_ids=[50_000_000])
+    # Asked for explicitly, dense ids are honoured.
+    assert len(ContactSets.from_table(np.zeros((1, 3)), sample_ids=[5000], n_samples=5001)) == 5001
+
+
+def test_malformed_csv_header_is_a_clear_error(tmp_path):
+    from skcontact.io import read_contacts_csv
+
+    path = tmp_path / "bad.csv"
+    path.write_text('# skcontact-table {"version": 1, "dtypes": 3}\nsample,x,y,z\n0,1,2,3\n')
+    with pytest.raises(ValueError, match=r"bad\.csv.*malformed skcontact-table header"):
+        read_contacts_csv(path)
+    path.write_text('# skcontact-table {"version": 9, "dtypes": {}}\nsample,x,y,z\n0,1,2,3\n')
+    with pytest.raises(ValueError, match="version 9.*Upgrade"):
+        read_contacts_csv(path)
+    path.write_text(
+        '# skcontact-table {"version": 1, "dtypes": {"sample": "<i8", "x": "<i1", "y": "<f8",'
+        ' "z": "<f8"}}\nsample,x,y,z\n0,1000,2,3\n'
+    )
+    with pytest.raises(ValueError, match=r"bad\.csv"):
+        read_contacts_csv(path)

@@ -629,7 +629,9 @@ def _apply_csv_dtypes(pd, df, dtypes, where):
         if col not in df.columns:
             raise ValueError(f"{where}: the header names a column {col!r} the table lacks.")
         try:
-            if spec == "str":
+            if spec == "str" and len(df) == 0:
+                df[col] = df[col].astype("string")  # an empty column that is still text
+            elif spec == "str":
                 df[col] = df[col].astype(object).where(df[col].notna(), "")
             elif spec == "bytes":
                 df[col] = [bytes.fromhex(v) if isinstance(v, str) else b"" for v in df[col]]
