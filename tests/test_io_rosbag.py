@@ -323,3 +323,40 @@ def test_missing_rosbags_names_the_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "rosbags.highlevel", None)
     with pytest.raises(ImportError, match=r"skcontact\[ros\]"):
         _rosbag._import_rosbags()
+
+
+def _mcap_with_crcs(tmp_path):
+    """An MCAP bag with its data-section and summary CRC-32 filled in (rosbags writes 0)."""
+    import struct
+    import zlib
+
+    items = _make_messages(seed=11, n_messages=12)
+    path = write_bag(tmp_path, "ros2-mcap-file", items)
+    data = bytearray(path.read_bytes())
+    footer_at = len(data) - 8 - 29
+    summary_start = struct.unpack_from("<Q", data, footer_at + 9)[0]
+    data_end_at = (summary_start or footer_at) - 13
+    assert data[data_end_at] == 0x0F
+    struct.pack_into("<I", data, data_end_at + 9, zlib.crc32(bytes(data[:data_end_at])))
+    if summary_start:
+        crc = zlib.crc32(bytes(data[summary_start : footer_at + 25]))
+        struct.pack_into("<I", data, footer_at + 25, crc)
+    path.write_bytes(bytes(data))
+    return items, path, data_end_at, summary_start
+
+
+def test_mcap_checksums_are_verified(tmp_path):
+    items, path, data_end_at, summary_start = _mcap_with_crcs(tmp_path)
+    _assert_sets_equal(read_rosbag_contacts(path, TOPIC), _expected(items))  # valid CRCs pass
+    good = path.read_bytes()
+    flipped = bytearray(good)
+    flipped[data_end_at // 2] ^= 0x01  # one bit inside the data section
+    path.write_bytes(bytes(flipped))
+    with pytest.raises(ValueError, match=r"Cannot read ROS bag .*data-section CRC-32"):
+        read_rosbag_contacts(path, TOPIC)
+    if summary_start:
+        flipped = bytearray(good)
+        flipped[summary_start + 3] ^= 0x01
+        path.write_bytes(bytes(flipped))
+        with pytest.raises(ValueError, match="summary CRC-32"):
+            read_rosbag_contacts(path, TOPIC)

@@ -9,11 +9,29 @@ the box; its definitions are registered when a bag does not embed them. Each mes
 ``states[]`` of ``ContactState``; every state contributes its ``contact_positions[i]``,
 ``contact_normals[i]`` and ``wrenches[i]`` (force and torque at that contact). Values are
 copied as published, in the frame named by ``header.frame_id`` (the plugin's ``frameName``).
+
+Integrity
+---------
+What a corrupted bag can be caught by depends on what its format records:
+
+* **MCAP** (``.mcap``): the data-section CRC-32 of the ``DataEnd`` record and the summary CRC
+  of the footer are verified here before reading, and ``rosbags`` verifies each chunk's CRC and
+  uncompressed size. Writers may leave these CRCs at 0 ("not computed"; ``rosbags`` itself
+  does): such a file has only the record lengths to go by.
+* **ROS 1** (``.bag``): the format stores record and chunk lengths (checked, so truncation is an
+  error) but no checksum: a flipped byte inside a message payload reads as a different value.
+* **ROS 2 SQLite3** (``.db3``): SQLite keeps page structure, not checksums of the rows: the
+  same holds.
+
+For untrusted or long-archived ROS 1 / SQLite3 bags, keep a checksum of the file beside it
+(e.g. ``sha256sum``) or convert to MCAP with CRCs.
 """
 
 from __future__ import annotations
 
 import os
+import struct
+import zlib
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -46,6 +64,51 @@ def _import_rosbags():
     highlevel = import_optional("rosbags.highlevel", extra="ros", purpose="Reading ROS bags")
     typesys = import_optional("rosbags.typesys", extra="ros", purpose="Reading ROS bags")
     return highlevel.AnyReader, typesys.Stores, typesys.get_types_from_msg, typesys.get_typestore
+
+
+_MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
+def _crc32_of_range(handle, start, stop):
+    handle.seek(start)
+    crc, left = 0, stop - start
+    while left > 0:
+        block = handle.read(min(left, 1 << 20))
+        if not block:
+            raise ValueError("the file ends early")
+        crc = zlib.crc32(block, crc)
+        left -= len(block)
+    return crc
+
+
+def _verify_mcap_checksums(path, where):
+    """Check the data-section and summary CRC-32 of an MCAP file (0 means not computed)."""
+    try:
+        with open(path, "rb") as handle:
+            size = handle.seek(0, os.SEEK_END)
+            footer_at = size - len(_MCAP_MAGIC) - 29  # opcode, length, 8 + 8 + 4 bytes
+            if footer_at < len(_MCAP_MAGIC) + 13:
+                return  # too short: rosbags reports what is wrong with it
+            handle.seek(footer_at)
+            record = handle.read(29 + len(_MCAP_MAGIC))
+            if record[0] != 0x02 or record[29:] != _MCAP_MAGIC:
+                return
+            summary_start, _, summary_crc = struct.unpack_from("<QQI", record, 9)
+            data_end_at = (summary_start or footer_at) - 13
+            handle.seek(data_end_at)
+            data_end = handle.read(13)
+            if len(data_end) != 13 or data_end[0] != 0x0F:
+                return  # no DataEnd record where the footer says: left to rosbags' checks
+            (data_crc,) = struct.unpack_from("<I", data_end, 9)
+            if data_crc and _crc32_of_range(handle, 0, data_end_at) != data_crc:
+                raise ValueError("the data-section CRC-32 does not match: the file is corrupt")
+            if summary_start and summary_crc:
+                if _crc32_of_range(handle, summary_start, footer_at + 25) != summary_crc:
+                    raise ValueError("the summary CRC-32 does not match: the file is corrupt")
+    except (OSError, struct.error) as exc:
+        raise ValueError(f"Cannot read ROS bag {where}: {exc}.") from None
+    except ValueError as exc:
+        raise ValueError(f"Cannot read ROS bag {where}: {exc}.") from None
 
 
 def _normalise_msgtype(msgtype):
@@ -223,6 +286,10 @@ def read_rosbag_contacts(
             f"msgtype {msgtype!r} is not {CONTACTS_STATE!r}; pass extract=callable(msg) "
             "returning the (n_contacts, d) array of each message."
         )
+    for p in paths:
+        for file in sorted(p.glob("*.mcap")) if p.is_dir() else [p]:
+            if file.suffix == ".mcap":
+                _verify_mcap_checksums(file, where)
     is_ros1 = all(p.suffix == ".bag" for p in paths)
     try:
         types = _type_definitions(get_types_from_msg, msgdefs)
