@@ -114,6 +114,15 @@ class ContactSets(_SampleRows):
     --------
     check_contact_sets : Converts the accepted input formats to ``ContactSets``.
 
+    Notes
+    -----
+    A view pickles its own contacts only, never its root (what process-based joblib or dask
+    workers receive is the fold, not the dataset). Unpickled in the same process while its
+    root is alive, it is again a view of that root, so the Gram cache still serves it.
+    Unpickled anywhere else, it is a dataset of its own: it keeps its global
+    :attr:`indices`, and its :attr:`source` token is derived from the root's token and the
+    rows it holds, so different rows of one dataset never pass as the same dataset there.
+
     Examples
     --------
     >>> import numpy as np

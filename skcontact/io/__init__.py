@@ -7,7 +7,9 @@
 * :func:`save_contact_sets`, :func:`load_contact_sets`: a pickle-free ``.npz`` layout.
 * :func:`to_dataframe`, :func:`from_dataframe`, :func:`read_contacts_csv`,
   :func:`write_contacts_csv`, :func:`read_contacts_parquet`, :func:`write_contacts_parquet`:
-  long tables with one row per contact (pandas; Parquet needs pyarrow).
+  long tables with one row per contact (pandas; Parquet needs pyarrow). Only named or
+  conventionally named columns (:func:`conventional_feature_columns`) become features; every
+  other column is per-sample metadata. Round trips are exact, dtypes included, or refused.
 
 The optional packages are imported only when a function needs them.
 """
