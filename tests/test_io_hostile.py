@@ -164,6 +164,7 @@ def _tricky():
             "i8": np.array([-128, 0, 127], dtype=np.int8),
             "raw": np.array([b"x", b"\x00\xffz", b""], dtype=bytes),
             "when": np.array(["2024-01-02T03:04:05", "NaT", "1970-01-01"], dtype="M8[s]"),
+            "took": np.array([5, -1, 0], dtype="m8[ms]"),
             "x[0]": np.array([1.0, 2.0, 3.0]),  # a plain name that looks indexed
             "a[]": np.array([4, 5, 6]),
             "grid": np.arange(6).reshape(3, 2),  # a real indexed array, for contrast
@@ -207,11 +208,6 @@ def _via_dataframe(X, tmp_path):
 def test_table_round_trips_keep_values_and_dtypes(trip, tmp_path):
     X = _tricky()
     Y = trip(X, tmp_path)
-    if trip is _via_parquet:
-        # Parquet stores datetimes with its own unit; the instants are kept exactly.
-        when = Y.metadata.pop("when")
-        np.testing.assert_array_equal(when.astype("M8[s]"), X.metadata["when"])
-        X.metadata.pop("when")
     _assert_exact(X, Y)
 
 
@@ -228,7 +224,7 @@ def test_csv_in_memory_round_trip_and_empty_dataset(tmp_path):
     # Without rows, the header still tells numbers from text (string widths are unknown).
     empty = _via_csv(X[np.array([], dtype=int)], tmp_path)
     assert len(empty) == 0 and empty.n_features == 3
-    for key in ["code", "blank", "f32", "i8", "when", "x[0]", "grid"]:
+    for key in ["code", "blank", "f32", "i8", "when", "took", "x[0]", "grid"]:
         assert empty.metadata[key].dtype.kind == X.metadata[key].dtype.kind, key
     assert empty.metadata["f32"].dtype == np.float32 and empty.metadata["i8"].dtype == np.int8
 

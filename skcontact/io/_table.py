@@ -507,6 +507,7 @@ def from_dataframe(
 
 
 _CSV_HEADER = "# skcontact-table "
+_PARQUET_UNITS = "skcontact_time_units"
 
 
 def _csv_frame(X, columns, sample_column, metadata):
@@ -776,6 +777,12 @@ def write_contacts_parquet(path, X, columns=None, *, sample_column="sample", met
                 "skcontact.io.save_contact_sets (.npz), or store real and imaginary parts as "
                 "two metadata arrays."
             )
+    # Parquet has no second-resolution times: remember NumPy's units, restored on reading.
+    df.attrs[_PARQUET_UNITS] = {
+        str(col): np.dtype(df[col].dtype).str
+        for col in df.columns
+        if getattr(df[col].dtype, "kind", "O") in "mM"
+    }
     df.to_parquet(path, index=False, engine="pyarrow")
 
 
@@ -818,6 +825,11 @@ def read_contacts_parquet(
     pd = _import_pandas()
     _require_pyarrow()
     df = pd.read_parquet(path, engine="pyarrow")
+    units = df.attrs.get(_PARQUET_UNITS)
+    if isinstance(units, dict):
+        for col, spec in units.items():
+            if col in df.columns and isinstance(spec, str) and spec[1:2] in ("m", "M"):
+                df[col] = pd.Series(df[col].to_numpy().astype(spec), index=df.index)
     return from_dataframe(
         df,
         sample_column=sample_column,
