@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import numbers
 import uuid
+import weakref
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -14,6 +15,27 @@ from ._cache import DERIVED_ROOTS as _DERIVED_ROOTS
 from ._cache import DerivedRootCache as _DerivedRootCache  # noqa: F401
 
 __all__ = ["ContactSets", "check_contact_sets"]
+
+
+# File formats live in skcontact.io, one layer above this module. io installs its readers and
+# writers here when it is imported (``import skcontact`` imports it), so that the thin methods
+# ContactSets.save / load / from_table delegate to io without any import running upward.
+_IO_HOOKS = {}
+
+
+def _register_io_hooks(**hooks):
+    """Install the file-format functions of :mod:`skcontact.io` (called by ``skcontact.io``)."""
+    _IO_HOOKS.update(hooks)
+
+
+def _io_hook(name):
+    try:
+        return _IO_HOOKS[name]
+    except KeyError:
+        raise RuntimeError(
+            f"ContactSets.{name} needs skcontact.io, which registers it on import; "
+            "import skcontact (or skcontact.io) first."
+        ) from None
 
 
 def _new_token():
@@ -94,6 +116,15 @@ class ContactSets(_SampleRows):
     --------
     check_contact_sets : Converts the accepted input formats to ``ContactSets``.
 
+    Notes
+    -----
+    A view pickles its own contacts only, never its root (what process-based joblib or dask
+    workers receive is the fold, not the dataset). Unpickled in the same process while its
+    root is alive, it is again a view of that root, so the Gram cache still serves it.
+    Unpickled anywhere else, it is a dataset of its own: it keeps its global
+    :attr:`indices`, and its :attr:`source` token is derived from the root's token and the
+    rows it holds, so different rows of one dataset never pass as the same dataset there.
+
     Examples
     --------
     >>> import numpy as np
@@ -110,6 +141,11 @@ class ContactSets(_SampleRows):
     __array_priority__ = -1
 
     def __init__(self, points, offsets, metadata=None):
+        if np.iscomplexobj(points):
+            raise TypeError(
+                "points must be real; got a complex array. Pass the real part (or split real and "
+                "imaginary parts into separate features) explicitly."
+            )
         points = np.ascontiguousarray(points, dtype=np.float64)
         offsets = np.ascontiguousarray(offsets, dtype=np.int64)
         if points.ndim != 2:
@@ -218,28 +254,41 @@ class ContactSets(_SampleRows):
     ):
         """Build from a long table with one row per contact.
 
+        A pandas DataFrame is read by :func:`skcontact.io.from_dataframe`, with its safe
+        defaults: the contact features are the conventionally named columns (``x, y, z``,
+        then ``nx, ny, nz`` and so on) unless ``feature_columns`` names them, and every other
+        column becomes per-sample metadata, never a feature. String (or any other
+        non-position) sample ids number the samples in order of first appearance and are kept
+        as metadata ``sample_column`` with their dtype.
+
         Parameters
         ----------
         table : pandas.DataFrame or array-like of shape (n_contacts_total, n_features)
             The contacts. For a DataFrame, ``sample_column`` holds the sample id of each row
-            and ``feature_columns`` (default: all other columns, in order) the features.
+            and ``feature_columns`` the features; a plain array holds the features only.
         sample_ids : array-like of int of shape (n_contacts_total,), default=None
             Sample id of each row when ``table`` is a plain array. Ids must be non-negative
-            integers; samples are ordered by id.
+            integers; they are sample positions (ids without rows become empty sets, at most
+            ``max(n_rows, 1000)`` of them unless ``n_samples`` is given).
         sample_column : str, default="sample"
             Name of the sample-id column of a DataFrame.
         feature_columns : list of str, default=None
-            Feature columns of a DataFrame.
+            Feature columns of a DataFrame; default: the conventional names present (an error
+            lists the columns when there are none).
         n_samples : int, default=None
-            Total number of samples; ids without rows become empty sets. Defaults to
-            ``max(id) + 1``.
+            Total number of samples for integer position ids; ids without rows become empty
+            sets. Defaults to ``max(id) + 1``.
         metadata : mapping of str to array-like, default=None
-            Per-sample metadata.
+            Per-sample metadata (added to the metadata columns of a DataFrame).
 
         Returns
         -------
         ContactSets
             The packed sets; within a sample the table's row order is kept.
+
+        See Also
+        --------
+        skcontact.io.from_dataframe : The DataFrame import, with all its options.
 
         Examples
         --------
@@ -248,20 +297,28 @@ class ContactSets(_SampleRows):
         >>> X = ContactSets.from_table(np.eye(3), sample_ids=[1, 1, 0])
         >>> X.counts.tolist()
         [1, 2]
+        >>> import pandas as pd
+        >>> df = pd.DataFrame({"grasp": ["g1", "g1", "g0"], "x": [0.0, 0.1, 0.2],
+        ...                    "y": [0.0] * 3, "z": [0.0] * 3, "label": [1, 1, 0]})
+        >>> X = ContactSets.from_table(df, sample_column="grasp")
+        >>> X.n_features, X.metadata["grasp"].tolist(), X.metadata["label"].tolist()
+        (3, ['g1', 'g0'], [1, 0])
         """
         if hasattr(table, "columns") and hasattr(table, "to_numpy"):
-            if sample_column not in table.columns:
-                raise ValueError(f"table has no sample-id column {sample_column!r}.")
             if sample_ids is not None:
                 raise ValueError("Pass sample ids either as sample_ids or as a column, not both.")
-            if feature_columns is None:
-                feature_columns = [c for c in table.columns if c != sample_column]
-            sample_ids = table[sample_column].to_numpy()
-            values = table[list(feature_columns)].to_numpy(dtype=np.float64)
-        else:
-            if sample_ids is None:
-                raise ValueError("sample_ids is required when table is not a DataFrame.")
-            values = np.asarray(table, dtype=np.float64)
+            out = _io_hook("from_dataframe")(
+                table,
+                sample_column=sample_column,
+                feature_columns=feature_columns,
+                n_samples=n_samples,
+            )
+            if metadata:
+                out = cls(out.points, out.offsets, metadata={**out.metadata, **dict(metadata)})
+            return out
+        if sample_ids is None:
+            raise ValueError("sample_ids is required when table is not a DataFrame.")
+        values = np.asarray(table, dtype=np.float64)
         ids = np.asarray(sample_ids)
         if values.ndim != 2:
             raise ValueError(f"table must be 2-D (one row per contact), got shape {values.shape}.")
@@ -281,6 +338,8 @@ class ContactSets(_SampleRows):
             if n_samples < n:
                 raise ValueError(f"n_samples={n_samples} is smaller than the largest id + 1 ({n}).")
             n = int(n_samples)
+        else:
+            _check_dense_ids(n, ids.size, "sample_ids")
         order = np.argsort(ids, kind="stable")
         counts = np.bincount(ids, minlength=n)
         offsets = np.concatenate([[0], np.cumsum(counts)])
@@ -308,9 +367,7 @@ class ContactSets(_SampleRows):
         path : str
             The path written.
         """
-        from .io._npz import save_contact_sets
-
-        return save_contact_sets(path, self, compress=compress)
+        return _io_hook("save")(path, self, compress=compress)
 
     @classmethod
     def load(cls, path):
@@ -326,9 +383,7 @@ class ContactSets(_SampleRows):
         ContactSets
             The sets and their metadata (a new dataset: provenance is not stored).
         """
-        from .io._npz import load_contact_sets
-
-        return load_contact_sets(path)
+        return _io_hook("load")(path)
 
     # ------------------------------------------------------------------ conversions
     def to_list(self):
@@ -648,10 +703,55 @@ class ContactSets(_SampleRows):
         # Drop anything cached on the instance (attributes starting with "_cache").
         for key in [k for k in state if k.startswith("_cache")]:
             del state[key]
+        root = state.pop("_root", None)
+        if root is not None:
+            # A view pickles its own rows only. Its root stays reachable in this process through
+            # a weak registry, so that a view unpickled here is a view again (and the Gram cache,
+            # keyed by the root's token, still serves it).
+            _PICKLED_ROOTS[root.source] = root
+            state["_root_n_samples"] = len(root)
         return state
 
     def __setstate__(self, state):
+        state = dict(state)
+        n_root = state.pop("_root_n_samples", None)
+        state.setdefault("_root", None)
         self.__dict__.update(state)
+        if n_root is None:
+            return
+        root = _PICKLED_ROOTS.get(self.source)
+        if root is not None and len(root) == n_root and root.n_features == self.n_features:
+            self._root = root
+            return
+        # The root is not in this process (another worker) or is gone: this object becomes a
+        # dataset of its own. Its token is derived from the root's token and the rows it holds,
+        # so two unpickled copies of the same rows still share Gram blocks, while different rows
+        # of one dataset never pass as the same dataset.
+        rows = np.ascontiguousarray(self._root_rows, dtype=np.int64)
+        self.source = _derive_token(self.source, "rows:" + hashlib.sha1(rows).hexdigest())
+        self._root = None
+        self._root_rows = None
+
+
+# Roots of views that were pickled in this process, by token; weak, so they never keep a
+# dataset alive.
+_PICKLED_ROOTS = weakref.WeakValueDictionary()
+
+
+def _check_dense_ids(n, n_rows, what):
+    """Refuse sample ids that would create far more empty sets than the table has rows.
+
+    Non-negative integer ids are sample positions; ids missing from the table become empty
+    sets. A single row with id 50,000,000 would otherwise build 50 M empty sets, so the number
+    of implied empty sets is limited to ``max(n_rows, 1000)`` unless ``n_samples`` is given.
+    """
+    if n - n_rows > max(n_rows, 1000):
+        raise ValueError(
+            f"{what} go up to {n - 1} but the table has only {n_rows} rows: as positions they "
+            f"would create at least {n - n_rows} empty sets. Pass n_samples={n} if that is "
+            "intended, or use skcontact.io.from_dataframe(..., ids='labels') to number the "
+            "samples in order of first appearance (keeping the ids as metadata)."
+        )
 
 
 def _check_metadata(metadata, n):
@@ -747,6 +847,11 @@ def check_contact_sets(
         )
     if ensure_non_empty and len(out) == 0:
         raise ValueError(f"{name} holds no samples; at least one is required.")
+    if len(out) and out.n_features == 0:
+        raise ValueError(
+            f"{name}: sample 0 has contacts with 0 features; every contact needs at least one "
+            "feature (e.g. a 3-D position, shape (n_i, 3))."
+        )
     if n_features is not None and len(out) and out.n_features != n_features:
         raise ValueError(
             f"{name} has contacts with {out.n_features} features, but {n_features} are expected "
@@ -758,6 +863,13 @@ def check_contact_sets(
 def _from_array(X, name, metadata):
     if not np.issubdtype(X.dtype, np.number) and X.dtype != bool:
         raise TypeError(f"{name} must hold numbers, got dtype {X.dtype}.")
+    if X.dtype.kind == "c":
+        imag = np.nan_to_num(X.imag).reshape(X.shape[0], -1) != 0 if X.ndim >= 1 else None
+        sample = int(np.flatnonzero(imag.any(axis=1))[0]) if imag is not None and imag.any() else 0
+        raise TypeError(
+            f"{name}: sample {sample} is complex (dtype {X.dtype}); contacts must be real. Pass "
+            "the real part explicitly (X.real) if the imaginary part is meaningless."
+        )
     if X.ndim == 2:
         raise ValueError(
             f"{name} is a 2-D array of shape {X.shape}; contact sets need a NaN-padded 3-D array "
@@ -795,6 +907,11 @@ def _from_sequence(X, name, n_features, metadata):
     for i, item in enumerate(X):
         if isinstance(item, ContactSets):
             raise TypeError(f"{name}: sample {i} is a ContactSets; use ContactSets.concatenate.")
+        if np.iscomplexobj(item):
+            raise TypeError(
+                f"{name}: sample {i} is complex; contacts must be real. Pass the real part "
+                "explicitly (np.real(sample)) if the imaginary part is meaningless."
+            )
         try:
             arr = np.asarray(item, dtype=np.float64)
         except (TypeError, ValueError) as exc:

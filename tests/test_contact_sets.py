@@ -317,3 +317,126 @@ def test_lazy_views_gather_like_eager_copies_and_pickle_alone():
     loaded = pickle.loads(pickle.dumps(small))
     assert loaded._lazy is None
     _assert_same_sets(loaded.to_list(), [sets[i] for i in rows[:5]])
+
+
+def test_file_methods_work_after_importing_only_the_container(tmp_path):
+    # ContactSets.save / load delegate to skcontact.io without importing it from the
+    # container module; a fresh process that imports only the container must still save.
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, numpy as np\n"
+        "from skcontact._contact_sets import ContactSets\n"
+        "X = ContactSets.from_list([np.ones((2, 3))])\n"
+        f"p = X.save({str(tmp_path / 'a.npz')!r})\n"
+        "assert ContactSets.load(p).counts.tolist() == [2]\n"
+        "assert 'mujoco' not in sys.modules and 'matplotlib' not in sys.modules\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_container_module_never_imports_io():
+    import ast
+    import inspect
+
+    import skcontact._contact_sets as module
+
+    for node in ast.walk(ast.parse(inspect.getsource(module))):
+        if isinstance(node, ast.ImportFrom):
+            assert node.level == 0 or not (node.module or "").startswith("io")
+            assert not (node.module or "").startswith("skcontact")
+
+
+def test_multichannel_lives_beside_contact_sets():
+    import skcontact
+    import skcontact.kernels
+    from skcontact._multichannel import MultiChannelContactSets, check_multichannel_contact_sets
+
+    assert skcontact.MultiChannelContactSets is MultiChannelContactSets
+    assert skcontact.kernels.MultiChannelContactSets is MultiChannelContactSets
+    assert skcontact.kernels.check_multichannel_contact_sets is check_multichannel_contact_sets
+
+
+def test_view_pickles_only_its_rows_and_keeps_provenance():
+    rng = np.random.default_rng(0)
+    X = ContactSets.from_list([rng.normal(size=(5, 6)) for _ in range(10000)])
+    view = X[[3, 7]]
+    blob = pickle.dumps(view)
+    # Two sets of 5 x 6 float64 are 480 bytes; the whole dataset would be 2.4 MB.
+    assert len(blob) < 4000, len(blob)
+    back = pickle.loads(blob)
+    assert back.is_view and back.root is X and back.source == X.source
+    assert back.indices.tolist() == [3, 7] and back.root_rows.tolist() == [3, 7]
+    _assert_same_sets(back.to_list(), [X[3], X[7]])
+
+
+def test_unpickled_view_hits_the_gram_cache_with_identical_values():
+    from skcontact.kernels import BhattacharyyaKernel, cache_info, clear_cache
+
+    rng = np.random.default_rng(1)
+    X = ContactSets.from_list([rng.normal(size=(int(rng.integers(1, 5)), 3)) for _ in range(40)])
+    train, test = X[np.arange(0, 30)], X[np.arange(30, 40)]
+    clear_cache()
+    kernel = BhattacharyyaKernel(sigma_p=0.7).fit(X)
+    kernel.transform(X)  # fills the cache with the whole dataset's Gram matrix
+    direct = BhattacharyyaKernel(sigma_p=0.7).fit(train.to_list()).transform(test.to_list())
+    hits = cache_info()["hits"]
+    train2, test2 = pickle.loads(pickle.dumps((train, test)))
+    K = BhattacharyyaKernel(sigma_p=0.7).fit(train2).transform(test2)
+    assert cache_info()["hits"] > hits
+    np.testing.assert_array_equal(K, BhattacharyyaKernel(sigma_p=0.7).fit(train).transform(test))
+    np.testing.assert_allclose(K, direct, rtol=1e-12, atol=0)
+
+
+def test_view_unpickled_without_its_root_is_its_own_dataset():
+    import skcontact._contact_sets as module
+
+    X = ContactSets.from_list([np.full((1, 2), float(i)) for i in range(6)])
+    a_blob, b_blob = pickle.dumps(X[[0, 1, 2]]), pickle.dumps(X[[3, 4, 5]])
+    module._PICKLED_ROOTS.clear()  # as in another process
+    a, b, a_again = pickle.loads(a_blob), pickle.loads(b_blob), pickle.loads(a_blob)
+    assert not a.is_view and a.indices.tolist() == [0, 1, 2]
+    # Different rows of one dataset must never share a token (the cache would mix them up);
+    # the same rows may.
+    assert a.source != b.source and a.source == a_again.source != X.source
+    _assert_same_sets(b.to_list(), [X[3], X[4], X[5]])
+
+
+@pytest.mark.filterwarnings("error")  # numpy's ComplexWarning would fail the test
+@pytest.mark.parametrize(
+    "bad",
+    [
+        [np.ones((2, 3)), np.ones((1, 3)) * (1 + 2j)],
+        [np.ones((2, 3)), [[1 + 2j, 0.0, 0.0]]],
+        [np.zeros((2, 3)), np.ones((1, 3), dtype=complex)],  # zero imaginary part: still refused
+    ],
+)
+def test_complex_input_is_refused_naming_the_sample(bad):
+    with pytest.raises(TypeError, match="sample 1 is complex"):
+        check_contact_sets(bad)
+
+
+@pytest.mark.filterwarnings("error")
+def test_complex_padded_array_and_points_are_refused():
+    padded = np.zeros((3, 2, 3), dtype=complex)
+    padded[2, 1, 0] = 1j
+    with pytest.raises(TypeError, match="sample 2 is complex"):
+        check_contact_sets(padded)
+    with pytest.raises(TypeError, match="must be real"):
+        ContactSets(np.ones((1, 3)) * 1j, [0, 1])
+
+
+@pytest.mark.parametrize("bad", [[np.zeros((3, 0))], [np.zeros((0, 0))], np.zeros((2, 1, 0))])
+def test_contacts_without_features_are_refused(bad):
+    with pytest.raises(ValueError, match="0 features"):
+        check_contact_sets(bad)
+    with pytest.raises(ValueError, match="0 features"):
+        check_contact_sets(ContactSets(np.zeros((3, 0)), [0, 3]))
+
+
+def test_kernel_refuses_contacts_without_features():
+    from skcontact.kernels import BhattacharyyaKernel
+
+    with pytest.raises(ValueError, match="0 features"):
+        BhattacharyyaKernel().fit_transform([np.zeros((2, 0)), np.zeros((1, 0))])

@@ -7,15 +7,19 @@
 * :func:`save_contact_sets`, :func:`load_contact_sets`: a pickle-free ``.npz`` layout.
 * :func:`to_dataframe`, :func:`from_dataframe`, :func:`read_contacts_csv`,
   :func:`write_contacts_csv`, :func:`read_contacts_parquet`, :func:`write_contacts_parquet`:
-  long tables with one row per contact (pandas; Parquet needs pyarrow).
+  long tables with one row per contact (pandas; Parquet needs pyarrow). Only named or
+  conventionally named columns (:func:`conventional_feature_columns`) become features; every
+  other column is per-sample metadata. Round trips are exact, dtypes included, or refused.
 
 The optional packages are imported only when a function needs them.
 """
 
+from .._contact_sets import _register_io_hooks
 from ._mujoco import contacts_from_mujoco, record_contacts
 from ._npz import load_contact_sets, save_contact_sets
 from ._rosbag import GAZEBO_MSG_DEFINITIONS, read_rosbag_contacts
 from ._table import (
+    conventional_feature_columns,
     default_feature_columns,
     from_dataframe,
     read_contacts_csv,
@@ -25,9 +29,13 @@ from ._table import (
     write_contacts_parquet,
 )
 
+# The thin ContactSets.save / load / from_table(DataFrame) methods delegate here.
+_register_io_hooks(save=save_contact_sets, load=load_contact_sets, from_dataframe=from_dataframe)
+
 __all__ = [
     "GAZEBO_MSG_DEFINITIONS",
     "contacts_from_mujoco",
+    "conventional_feature_columns",
     "default_feature_columns",
     "from_dataframe",
     "load_contact_sets",
