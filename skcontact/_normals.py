@@ -1,42 +1,15 @@
-"""Surface-normal estimation for point clouds and unit-normal checks."""
+"""Surface-normal estimation for point clouds (the unit-normal checks live in ``_geometry``)."""
 
 from __future__ import annotations
 
 import numbers
-import warnings
 
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ._geometry import _unit
+
 __all__ = ["estimate_normals"]
-
-_UNIT_TOL = 1e-6
-
-
-def _check_unit_directions(u, what, *, sample=None):
-    """Raise on zero directions, warn on non-unit ones (checks only, returns nothing)."""
-    norms = np.linalg.norm(u, axis=1)
-    where = "" if sample is None else f"sample {sample}: "
-    zero = norms == 0
-    if np.any(zero):
-        raise ValueError(
-            f"{where}{what} {int(np.flatnonzero(zero)[0])} has a zero normal vector; normals must "
-            "be unit vectors."
-        )
-    if np.any(np.abs(norms - 1.0) > _UNIT_TOL):
-        row = int(np.flatnonzero(np.abs(norms - 1.0) > _UNIT_TOL)[0])
-        warnings.warn(
-            f"{where}{what} {row} has a normal of length {norms[row]:.6g}; normals are "
-            "renormalised to unit length.",
-            UserWarning,
-            stacklevel=3,
-        )
-
-
-def _unit(u):
-    """Rows of ``u`` scaled to unit length (zero rows stay zero)."""
-    norms = np.linalg.norm(u, axis=1, keepdims=True)
-    return u / np.where(norms > 0, norms, 1.0)
 
 
 def estimate_normals(points, k=10, radius=None, orient="outward"):

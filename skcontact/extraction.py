@@ -29,7 +29,8 @@ from sklearn.utils.validation import check_is_fitted
 
 from ._contact_sets import check_contact_sets
 from ._estimator import CachedParamNamesMixin
-from ._normals import _check_unit_directions, _unit, estimate_normals
+from ._geometry import _check_unit_directions, _unit, check_cloud
+from ._normals import estimate_normals
 
 __all__ = [
     "PointCloudContactExtractor",
@@ -282,23 +283,6 @@ class Scene:
             self.axis = np.asarray(self.axis, dtype=np.float64)
 
 
-def _cloud(arr, i, what):
-    arr = np.asarray(arr, dtype=np.float64)
-    if arr.ndim == 1 and arr.size == 0:
-        arr = arr.reshape(0, 6)
-    if arr.ndim != 2 or arr.shape[1] != 6:
-        raise ValueError(
-            f"Scene {i}: the {what} cloud must have shape (n_points, 6) (position, normal), "
-            f"got {arr.shape}. Estimate missing normals with estimate_normals."
-        )
-    if not np.all(np.isfinite(arr)):
-        row = int(np.flatnonzero(~np.isfinite(arr).all(axis=1))[0])
-        raise ValueError(f"Scene {i}: {what} point {row} contains NaN or infinite values.")
-    if arr.shape[0]:
-        _check_unit_directions(arr[:, 3:], f"{what} point", sample=i)
-    return np.hstack([arr[:, :3], _unit(arr[:, 3:])])
-
-
 def _check_scenes(X):
     if isinstance(X, Scene | Mapping) or not isinstance(X, Sequence) or isinstance(X, str):
         raise TypeError(
@@ -322,8 +306,8 @@ def _check_scenes(X):
                 f"Scene {i}: expected a Scene, a dict or a (primary, secondary) tuple, got "
                 f"{type(item).__name__}."
             )
-        primary = _cloud(parts[0], i, "primary")
-        secondary = _cloud(parts[1], i, "secondary")
+        primary = check_cloud(parts[0], i, "primary")
+        secondary = check_cloud(parts[1], i, "secondary")
         origin, axis = parts[2], parts[3]
         if origin is not None:
             origin = np.asarray(origin, dtype=np.float64)
@@ -401,8 +385,8 @@ def proximity_features(primary, secondary, *, sigma=0.005, cutoff=4.0):
     """
     sigma = _check_positive_real(sigma, "sigma")
     cutoff = _check_positive_real(cutoff, "cutoff")
-    primary = _cloud(primary, 0, "primary")
-    secondary = _cloud(secondary, 0, "secondary")
+    primary = check_cloud(primary, 0, "primary")
+    secondary = check_cloud(secondary, 0, "secondary")
     return _features(primary, secondary, sigma, cutoff)
 
 

@@ -28,10 +28,10 @@ from sklearn.utils import check_random_state
 
 from ._contact_sets import ContactSets
 from ._estimator import CachedParamNamesMixin
+from ._geometry import Block, add_noise, arch, box, check_cloud, cylinder, l_block, triangular_prism
 from ._progress import make_progress
 from ._towers import drop_block, top_surface_cloud, tower_is_stable
-from .datasets._geometry import Block, arch, box, cylinder, l_block, triangular_prism
-from .extraction import Scene, _cloud
+from .extraction import Scene
 
 __all__ = [
     "TOWER_SEQUENCES",
@@ -241,7 +241,7 @@ class PlacementSearch(CachedParamNamesMixin, BaseEstimator):
     Examples
     --------
     >>> import numpy as np
-    >>> from skcontact.datasets._geometry import box
+    >>> from skcontact._geometry import box
     >>> from skcontact.placement import PlacementSearch, top_surface_cloud
     >>> class Centred:  # a stand-in classifier: contacts centred under the block are stable
     ...     classes_ = np.array([0, 1])
@@ -348,8 +348,8 @@ class PlacementSearch(CachedParamNamesMixin, BaseEstimator):
             All candidates, their contacts and probabilities, and the ranking.
         """
         h, n, v, d, cd, r, clearance, min_contacts = self._validated()
-        block = _cloud(block_cloud, 0, "block")
-        scene = _cloud(scene_cloud, 0, "scene")
+        block = check_cloud(block_cloud, 0, "block")
+        scene = check_cloud(scene_cloud, 0, "scene")
         if block.shape[0] == 0:
             raise ValueError("block_cloud is empty; the block needs a point-cloud model.")
         if scene.shape[0] == 0:
@@ -629,7 +629,6 @@ def build_towers(
     2
     """
     from ._towers import _check_blocks
-    from .datasets._base import _add_noise
 
     if not isinstance(search, PlacementSearch):
         raise TypeError(f"search must be a PlacementSearch, got {type(search).__name__}.")
@@ -675,7 +674,7 @@ def build_towers(
                 normal_noise=normal_noise,
                 random_state=rng,
             )
-            model = _add_noise(block.sample_surface(point_spacing), model_noise, normal_noise, rng)
+            model = add_noise(block.sample_surface(point_spacing), model_noise, normal_noise, rng)
             result = search.search(model, scene, centre=(0.0, 0.0))
             rec = {
                 "name": block.name,

@@ -5,13 +5,13 @@ import sys
 import numpy as np
 import pytest
 
+from skcontact._geometry import arch, box, l_block, triangular_prism
 from skcontact.datasets import _lifting as L
-from skcontact.datasets._geometry import arch, box, l_block, triangular_prism
 
 mujoco = pytest.importorskip("mujoco")
 
+from skcontact.datasets import compare_backends  # noqa: E402
 from skcontact.datasets._mujoco import (  # noqa: E402
-    compare_backends,
     import_mujoco,
     simulate_lift,
     simulate_placement,
@@ -77,7 +77,7 @@ def _grasp_at(x, grasp_type):
 )
 def test_lifts_agree_with_expectations(x, grasp_type, expected):
     g = _grasp_at(x, grasp_type)
-    res = simulate_lift(g)
+    res = simulate_lift(g, scene=L.LIFT_SCENE)
     assert res["success"] is expected
     analytic = L.lift_capacity(g["contacts"], [0, 0, L.BOX_SIZE[2] / 2]) >= L.REQUIRED_CAPACITY
     assert analytic is expected

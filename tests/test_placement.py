@@ -7,15 +7,8 @@ from hypothesis import strategies as st
 from scipy.special import expit
 
 from skcontact._contact_sets import check_contact_sets
-from skcontact._towers import (
-    contact_polygons,
-    drop_block,
-    shrink_convex_polygon,
-    top_surface_cloud,
-    tower_is_stable,
-)
-from skcontact.datasets._base import _add_noise
-from skcontact.datasets._geometry import (
+from skcontact._geometry import (
+    add_noise,
     arch,
     box,
     convex_hull_2d,
@@ -23,6 +16,13 @@ from skcontact.datasets._geometry import (
     polygon_area,
     signed_distance_to_polygon,
     support_polygon,
+)
+from skcontact._towers import (
+    contact_polygons,
+    drop_block,
+    shrink_convex_polygon,
+    top_surface_cloud,
+    tower_is_stable,
 )
 from skcontact.placement import (
     TOWER_SEQUENCES,
@@ -57,7 +57,7 @@ class SupportOracle:
 
 
 def _model(block, rng, noise=0.0005):
-    return _add_noise(block.sample_surface(0.005), noise, 0.05 if noise else 0.0, rng)
+    return add_noise(block.sample_surface(0.005), noise, 0.05 if noise else 0.0, rng)
 
 
 @pytest.fixture(scope="module")

@@ -7,8 +7,7 @@ from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
 from skcontact import ContactSets
-from skcontact.datasets._base import _difficulty
-from skcontact.datasets._geometry import (
+from skcontact._geometry import (
     arch,
     box,
     clip_convex_polygons,
@@ -21,6 +20,7 @@ from skcontact.datasets._geometry import (
     support_polygon,
     triangular_prism,
 )
+from skcontact.datasets._base import _difficulty
 from skcontact.datasets._stacking import make_stacking
 
 SHAPES = {

@@ -7,11 +7,11 @@ point clouds of each scene; all accept ``return_X_y=True``.
 """
 
 from ._base import clear_data_home, get_data_home
+from ._compare import compare_backends
 from ._grasp_quality import GraspQuality, grasp_qualities, grasp_quality
 from ._grasping import make_grasping
 from ._interactions import make_interactions
 from ._lifting import make_lifting
-from ._mujoco import compare_backends
 from ._stacking import make_stacking
 
 __all__ = [

@@ -100,17 +100,6 @@ def _check_backend(backend):
     return backend
 
 
-def _add_noise(cloud, noise, normal_noise, rng):
-    """Perturb positions (Gaussian, std ``noise`` m) and normals (std ``normal_noise``)."""
-    out = cloud.copy()
-    if noise > 0:
-        out[:, :3] += rng.normal(scale=noise, size=(cloud.shape[0], 3))
-    if normal_noise > 0:
-        n = out[:, 3:] + rng.normal(scale=normal_noise, size=(cloud.shape[0], 3))
-        out[:, 3:] = n / np.linalg.norm(n, axis=1, keepdims=True)
-    return out
-
-
 def _detect_contacts(primary, secondary, threshold, max_normal_dot=DEFAULT_MAX_NORMAL_DOT):
     """Rows of ``primary`` touching ``secondary``.
 

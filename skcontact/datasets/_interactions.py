@@ -5,15 +5,14 @@ from __future__ import annotations
 import numpy as np
 from sklearn.utils import check_random_state
 
+from .._geometry import Block, Part, _rectangle, add_noise, box, cylinder
 from ._base import (
     DEFAULT_CONTACT_THRESHOLD,
-    _add_noise,
     _check_positive_float,
     _check_positive_int,
     _detect_contacts,
     _finish,
 )
-from ._geometry import Block, Part, _rectangle, box, cylinder
 
 __all__ = ["make_interactions"]
 
@@ -264,10 +263,8 @@ def make_interactions(
             primary, secondary = _GENERATORS[name](rng, point_spacing)
             yaw = rng.uniform(0, 2 * np.pi)
             shift = np.r_[rng.uniform(-0.2, 0.2, size=2), 0.0]
-            primary = _add_noise(_transform_cloud(primary, yaw, shift), noise, normal_noise, rng)
-            secondary = _add_noise(
-                _transform_cloud(secondary, yaw, shift), noise, normal_noise, rng
-            )
+            primary = add_noise(_transform_cloud(primary, yaw, shift), noise, normal_noise, rng)
+            secondary = add_noise(_transform_cloud(secondary, yaw, shift), noise, normal_noise, rng)
             contacts.append(_detect_contacts(primary, secondary, contact_threshold))
             origin = primary[:, :3].mean(axis=0)
             origins.append(origin)

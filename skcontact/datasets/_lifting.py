@@ -6,16 +6,16 @@ import numpy as np
 from scipy.optimize import linprog
 from sklearn.utils import check_random_state
 
+from .._geometry import add_noise, box, sample_capsule, sample_sphere
 from ._base import (
     DEFAULT_CONTACT_THRESHOLD,
-    _add_noise,
     _check_backend,
     _check_positive_float,
     _check_positive_int,
     _detect_contacts,
     _finish,
 )
-from ._geometry import box, sample_capsule, sample_sphere
+from ._mujoco import LiftScene, import_mujoco, simulate_lift
 
 __all__ = ["lift_capacity", "make_lifting"]
 
@@ -37,6 +37,20 @@ LIFT_DURATION = 1.0
 #: Peak acceleration of the minimum-jerk lift (13 cm in 1 s): 5.7735 * h / T^2.
 LIFT_ACCELERATION = 5.7735 * LIFT_HEIGHT / LIFT_DURATION**2
 REQUIRED_CAPACITY = 1.0 + LIFT_ACCELERATION / GRAVITY
+
+#: The scene as the MuJoCo backend simulates it (the backend takes it as an argument).
+LIFT_SCENE = LiftScene(
+    box_size=BOX_SIZE,
+    box_mass=BOX_MASS,
+    friction=FRICTION,
+    torsional_friction=TORSIONAL_FRICTION,
+    fingertip_radius=FINGERTIP_RADIUS,
+    ring_radius=RING_RADIUS,
+    ring_length=RING_LENGTH,
+    ring_max_force=RING_MAX_FORCE,
+    lift_height=LIFT_HEIGHT,
+    lift_duration=LIFT_DURATION,
+)
 
 _DESCR = f"""\
 Lifting an elongated box (Kroemer et al. 2018, Section 3.2, Fig. 8)
@@ -394,8 +408,6 @@ def make_lifting(
     normal_noise = _check_positive_float(normal_noise, "normal_noise", allow_zero=True)
     contact_threshold = _check_positive_float(contact_threshold, "contact_threshold")
     if backend == "mujoco":
-        from ._mujoco import import_mujoco, simulate_lift
-
         import_mujoco()
     rng = check_random_state(random_state)
     types = np.array(["pinch"] * ((n_samples + 1) // 2) + ["four"] * (n_samples // 2))
@@ -407,8 +419,8 @@ def make_lifting(
     for t in types:
         g = _sample_grasp(rng, str(t))
         g["capacity"] = lift_capacity(g["contacts"], com)
-        primary = _add_noise(box_model, noise, normal_noise, rng)
-        secondary = _add_noise(_hand_cloud(g, 0.003), noise, normal_noise, rng)
+        primary = add_noise(box_model, noise, normal_noise, rng)
+        secondary = add_noise(_hand_cloud(g, 0.003), noise, normal_noise, rng)
         contacts.append(_detect_contacts(primary, secondary, contact_threshold))
         obj_origin = primary[:, :3].mean(axis=0)
         obj_origins.append(obj_origin)
@@ -436,7 +448,7 @@ def make_lifting(
     }
     target = analytic
     if backend == "mujoco":
-        sims = [simulate_lift(g) for g in grasps]
+        sims = [simulate_lift(g, scene=LIFT_SCENE) for g in grasps]
         target = np.array([int(s["success"]) for s in sims], dtype=np.int64)
         extra["analytic_target"] = analytic
         extra["sim_lift"] = np.array([s["lift"] for s in sims])

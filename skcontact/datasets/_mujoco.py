@@ -5,14 +5,21 @@ MuJoCo primitives, other convex parts (triangular prisms) as convex meshes, and 
 blocks (L, arch) as unions of parts in one body. All simulations use elliptic friction cones,
 a raised impedance ratio (``impratio=10``, which makes friction stiff enough to hold static
 loads without creeping) and a 0.5 ms time step.
+
+The backend knows nothing of the datasets that use it: the lifting scene's dimensions and
+constants arrive as a :class:`LiftScene` built by :mod:`._lifting`, so the imports run one way
+(the generators import the backend, never the reverse).
 """
 
 from __future__ import annotations
 
-import numpy as np
-from sklearn.utils import Bunch
+from dataclasses import dataclass
 
-__all__ = ["compare_backends", "import_mujoco", "simulate_lift", "simulate_placement"]
+import numpy as np
+
+from .._optional import import_optional
+
+__all__ = ["LiftScene", "import_mujoco", "simulate_lift", "simulate_placement"]
 
 TIMESTEP = 0.0005
 BLOCK_DENSITY = 600.0  # kg/m^3, wood
@@ -25,6 +32,46 @@ STABLE_ROTATION = 10.0
 MAX_LIFT_TILT = 30.0
 #: Contact time constant (seconds) of the lifting scene.
 CONTACT_TIMECONST = 0.004
+
+
+@dataclass(frozen=True)
+class LiftScene:
+    """Dimensions and constants of the grasp-and-lift scene simulated by :func:`simulate_lift`.
+
+    Parameters
+    ----------
+    box_size : tuple of float
+        Edge lengths (x, y, z) of the lifted box, metres.
+    box_mass : float
+        Mass of the box, kg.
+    friction : float
+        Sliding friction coefficient of the fingers, the box and the table.
+    torsional_friction : float
+        Torsional friction coefficient (metres) of the fingers' contacts.
+    fingertip_radius : float
+        Radius of the spherical fingertips, metres.
+    ring_radius : float
+        Radius of the capsule that models the ring finger's back, metres.
+    ring_length : float
+        Length of that capsule, metres.
+    ring_max_force : float
+        Largest force the ring finger's servo exerts, newtons.
+    lift_height : float
+        How far the palm rises, metres.
+    lift_duration : float
+        Duration of the rise (minimum-jerk profile), seconds.
+    """
+
+    box_size: tuple
+    box_mass: float
+    friction: float
+    torsional_friction: float
+    fingertip_radius: float
+    ring_radius: float
+    ring_length: float
+    ring_max_force: float
+    lift_height: float
+    lift_duration: float
 
 
 def import_mujoco():
@@ -40,14 +87,7 @@ def import_mujoco():
     ImportError
         If MuJoCo is not installed; the message names ``pip install skcontact[sim]``.
     """
-    try:
-        import mujoco
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "The MuJoCo physics backend needs the 'mujoco' package: "
-            "pip install skcontact[sim]  (or: pip install mujoco)."
-        ) from exc
-    return mujoco
+    return import_optional("mujoco", extra="sim", purpose="The MuJoCo physics backend")
 
 
 def _fmt(values):
@@ -161,7 +201,7 @@ def simulate_placement(
 
     Examples
     --------
-    >>> from skcontact.datasets._geometry import box
+    >>> from skcontact._geometry import box
     >>> from skcontact.datasets._mujoco import simulate_placement
     >>> base = box(0.04, 0.04, 0.03)
     >>> top = box(0.04, 0.04, 0.02).transformed(0.0, (0.0, 0.0, 0.03))
@@ -184,18 +224,7 @@ def simulate_placement(
     }
 
 
-def _lift_xml(grasp):
-    from ._lifting import (
-        BOX_MASS,
-        BOX_SIZE,
-        FINGERTIP_RADIUS,
-        FRICTION,
-        RING_LENGTH,
-        RING_MAX_FORCE,
-        RING_RADIUS,
-        TORSIONAL_FRICTION,
-    )
-
+def _lift_xml(grasp, scene):
     rot = grasp["rotation"]
     palm = grasp["palm"]
     yaw = grasp["yaw"]
@@ -203,47 +232,47 @@ def _lift_xml(grasp):
     # Stiff contacts (time constant 4 ms, critically damped): about 1 mm of indentation
     # under the grip force.
     fr = (
-        f'friction="{FRICTION} {TORSIONAL_FRICTION} 0.0001" condim="4" '
+        f'friction="{scene.friction} {scene.torsional_friction} 0.0001" condim="4" '
         f'solref="{CONTACT_TIMECONST} 1"'
     )
     bodies, actuators = [], []
     for name, pos, normal, _ in grasp["contacts"]:
         axis_local = rot.T @ normal
         if name == "ring":
-            centre = pos - normal * RING_RADIUS
+            centre = pos - normal * scene.ring_radius
             local = rot.T @ (centre - palm)
-            half = RING_LENGTH / 2
+            half = scene.ring_length / 2
             bodies.append(
                 f'<body name="{name}" pos="{_fmt(local)}" gravcomp="1">'
                 f'<joint name="{name}_j" type="slide" axis="0 0 1" damping="20" '
                 f'limited="true" range="-0.02 0.02"/>'
-                f'<geom type="capsule" fromto="0 {-half} 0 0 {half} 0" size="{RING_RADIUS}" '
+                f'<geom type="capsule" fromto="0 {-half} 0 0 {half} 0" size="{scene.ring_radius}" '
                 f'mass="0.1" {fr}/></body>'
             )
             actuators.append(
                 f'<position joint="{name}_j" kp="3000" forcelimited="true" '
-                f'forcerange="{-RING_MAX_FORCE} {RING_MAX_FORCE}"/>'
+                f'forcerange="{-scene.ring_max_force} {scene.ring_max_force}"/>'
             )
         else:
-            centre = pos - normal * FINGERTIP_RADIUS
+            centre = pos - normal * scene.fingertip_radius
             local = rot.T @ (centre - palm)
             bodies.append(
                 f'<body name="{name}" pos="{_fmt(local)}" gravcomp="1">'
                 f'<joint name="{name}_j" type="slide" axis="{_fmt(axis_local)}" damping="5" '
                 f'limited="true" range="-0.01 0.01"/>'
-                f'<geom type="sphere" size="{FINGERTIP_RADIUS}" mass="0.1" {fr}/></body>'
+                f'<geom type="sphere" size="{scene.fingertip_radius}" mass="0.1" {fr}/></body>'
             )
             actuators.append(f'<motor name="{name}_m" joint="{name}_j" gear="1"/>')
-    lx, ly, lz = BOX_SIZE
+    lx, ly, lz = scene.box_size
     return f"""
 <mujoco model="lifting">
   <option timestep="{TIMESTEP}" cone="elliptic" impratio="10" gravity="0 0 -9.81"/>
   <worldbody>
-    <geom name="table" type="plane" size="1 1 0.01" friction="{FRICTION} 0.005 0.0001"
+    <geom name="table" type="plane" size="1 1 0.01" friction="{scene.friction} 0.005 0.0001"
           solref="{CONTACT_TIMECONST} 1"/>
     <body name="box" pos="0 0 {lz / 2}">
       <freejoint/>
-      <geom name="box" type="box" size="{lx / 2} {ly / 2} {lz / 2}" mass="{BOX_MASS}" {fr}/>
+      <geom name="box" type="box" size="{lx / 2} {ly / 2} {lz / 2}" mass="{scene.box_mass}" {fr}/>
     </body>
     <body name="palm_target" mocap="true" pos="{_fmt(palm)}" quat="{_fmt(quat)}"/>
     <body name="palm" pos="{_fmt(palm)}" quat="{_fmt(quat)}" gravcomp="1">
@@ -257,7 +286,7 @@ def _lift_xml(grasp):
 </mujoco>"""
 
 
-def simulate_lift(grasp, *, squeeze_time=0.3, hold_time=0.4, max_tilt=MAX_LIFT_TILT):
+def simulate_lift(grasp, *, scene, squeeze_time=0.3, hold_time=0.4, max_tilt=MAX_LIFT_TILT):
     """Simulate one grasp-and-lift of the box of :func:`make_lifting` in MuJoCo.
 
     The palm is a heavy free body welded to a mocap target (a mocap body itself has no
@@ -272,6 +301,9 @@ def simulate_lift(grasp, *, squeeze_time=0.3, hold_time=0.4, max_tilt=MAX_LIFT_T
     grasp : dict
         A grasp as drawn by :func:`make_lifting` (internal format: ``contacts``, ``palm``,
         ``rotation``, ``yaw``).
+    scene : LiftScene
+        The box, the fingers and the lift (``skcontact.datasets._lifting.LIFT_SCENE`` for
+        :func:`make_lifting`'s scene).
     squeeze_time : float, default=0.3
         Duration of the squeeze before lifting, seconds.
     hold_time : float, default=0.4
@@ -286,10 +318,8 @@ def simulate_lift(grasp, *, squeeze_time=0.3, hold_time=0.4, max_tilt=MAX_LIFT_T
         ``success`` (bool), ``lift`` (rise of the box's centre, metres), ``tilt`` (degrees),
         ``touching_table`` (bool).
     """
-    from ._lifting import LIFT_DURATION, LIFT_HEIGHT
-
     mujoco = import_mujoco()
-    model = mujoco.MjModel.from_xml_string(_lift_xml(grasp))
+    model = mujoco.MjModel.from_xml_string(_lift_xml(grasp, scene))
     data = mujoco.MjData(model)
     forces = np.array([f if f is not None else 0.0 for _, _, _, f in grasp["contacts"]])
     motor = np.array([f is not None for _, _, _, f in grasp["contacts"]])
@@ -297,15 +327,15 @@ def simulate_lift(grasp, *, squeeze_time=0.3, hold_time=0.4, max_tilt=MAX_LIFT_T
     mujoco.mj_forward(model, data)
     z0 = float(data.qpos[2])
     n_squeeze = round(squeeze_time / TIMESTEP)
-    n_lift = round(LIFT_DURATION / TIMESTEP)
+    n_lift = round(scene.lift_duration / TIMESTEP)
     n_hold = round(hold_time / TIMESTEP)
     for k in range(n_squeeze + n_lift + n_hold):
         t = k * TIMESTEP
         ramp = min(1.0, t / (0.7 * squeeze_time))
         data.ctrl[:] = np.where(motor, ramp * forces, 0.0)
-        s = min(max((t - squeeze_time) / LIFT_DURATION, 0.0), 1.0)
+        s = min(max((t - squeeze_time) / scene.lift_duration, 0.0), 1.0)
         data.mocap_pos[0] = palm0 + np.array(
-            [0.0, 0.0, LIFT_HEIGHT * (10 * s**3 - 15 * s**4 + 6 * s**5)]
+            [0.0, 0.0, scene.lift_height * (10 * s**3 - 15 * s**4 + 6 * s**5)]
         )
         mujoco.mj_step(model, data)
     box_geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "box")
@@ -324,44 +354,3 @@ def simulate_lift(grasp, *, squeeze_time=0.3, hold_time=0.4, max_tilt=MAX_LIFT_T
         "tilt": tilt,
         "touching_table": bool(touching),
     }
-
-
-def compare_backends(task="stacking", n_samples=60, *, random_state=0):
-    """Measure how often the analytic labels agree with MuJoCo's on the same scenes.
-
-    Parameters
-    ----------
-    task : {"stacking", "lifting"}, default="stacking"
-        Which dataset to compare.
-    n_samples : int, default=60
-        Number of scenes.
-    random_state : int, RandomState instance or None, default=0
-        Seed of the scenes (shared by both backends).
-
-    Returns
-    -------
-    Bunch
-        ``agreement`` (fraction of equal labels), ``confusion`` (2 x 2 counts, rows analytic
-        label 0/1, columns MuJoCo label 0/1), ``analytic`` and ``mujoco`` (the labels),
-        ``data`` (the MuJoCo-labelled dataset's Bunch).
-
-    Examples
-    --------
-    >>> from skcontact.datasets import compare_backends
-    >>> res = compare_backends("stacking", n_samples=4, random_state=0)  # doctest: +SKIP
-    >>> 0.0 <= res.agreement <= 1.0  # doctest: +SKIP
-    True
-    """
-    if task == "stacking":
-        from ._stacking import make_stacking as make
-    elif task == "lifting":
-        from ._lifting import make_lifting as make
-    else:
-        raise ValueError(f"task must be 'stacking' or 'lifting', got {task!r}.")
-    data = make(n_samples, backend="mujoco", random_state=random_state)
-    a = np.asarray(data.analytic_target)
-    m = np.asarray(data.target)
-    confusion = np.array([[np.sum((a == i) & (m == j)) for j in (0, 1)] for i in (0, 1)])
-    return Bunch(
-        agreement=float(np.mean(a == m)), confusion=confusion, analytic=a, mujoco=m, data=data
-    )

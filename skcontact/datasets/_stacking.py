@@ -5,17 +5,9 @@ from __future__ import annotations
 import numpy as np
 from sklearn.utils import check_random_state
 
-from ._base import (
-    DEFAULT_CONTACT_THRESHOLD,
-    _add_noise,
-    _check_backend,
-    _check_positive_float,
-    _check_positive_int,
-    _detect_contacts,
-    _finish,
-)
-from ._geometry import (
+from .._geometry import (
     _polygon_centroid,
+    add_noise,
     arch,
     box,
     cylinder,
@@ -23,6 +15,15 @@ from ._geometry import (
     stability_margin,
     triangular_prism,
 )
+from ._base import (
+    DEFAULT_CONTACT_THRESHOLD,
+    _check_backend,
+    _check_positive_float,
+    _check_positive_int,
+    _detect_contacts,
+    _finish,
+)
+from ._mujoco import import_mujoco, simulate_placement
 
 __all__ = ["make_stacking"]
 
@@ -254,9 +255,9 @@ def _sample_scene(rng, gap_fraction, want_stable):
 
 
 def _scene_clouds(scene, spacing, noise, normal_noise, threshold, rng):
-    primary = _add_noise(scene["top"].sample_surface(spacing), noise, normal_noise, rng)
+    primary = add_noise(scene["top"].sample_surface(spacing), noise, normal_noise, rng)
     secondary = np.concatenate(
-        [_add_noise(b.sample_surface(spacing), noise, normal_noise, rng) for b in scene["bases"]]
+        [add_noise(b.sample_surface(spacing), noise, normal_noise, rng) for b in scene["bases"]]
     )
     contacts = _detect_contacts(primary, secondary, threshold)
     return primary, secondary, contacts
@@ -342,8 +343,6 @@ def make_stacking(
     if gap_fraction > 1:
         raise ValueError(f"gap_fraction must be in [0, 1], got {gap_fraction}.")
     if backend == "mujoco":
-        from ._mujoco import import_mujoco, simulate_placement
-
         import_mujoco()
     rng = check_random_state(random_state)
 

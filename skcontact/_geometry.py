@@ -1,4 +1,9 @@
-"""Exact block geometry, sampled point-cloud models and support-polygon utilities.
+"""Exact block geometry, sampled point-cloud models, cloud noise and cloud checks.
+
+Layer 0 of the package: shared by the dataset generators (:mod:`skcontact.datasets`), the
+placement search (:mod:`skcontact.placement`) and the point-cloud extractor
+(:mod:`skcontact.extraction`), and importing nothing else of skcontact, so that none of them
+has to reach into another's private modules (and ``import skcontact`` loads no simulator).
 
 Every block used by the dataset generators is a union of *vertical convex prisms*
 (:class:`Part`): a convex polygon in the horizontal plane extruded between two heights. This
@@ -14,13 +19,17 @@ so the cloud is the block's outer surface only.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 __all__ = [
     "Block",
     "Part",
+    "add_noise",
     "arch",
     "box",
+    "check_cloud",
     "clip_convex_polygons",
     "convex_hull_2d",
     "cylinder",
@@ -41,6 +50,10 @@ CIRCLE_VERTICES = 64
 
 _EPS = 1e-12
 
+#: Relative tolerance on the length of a normal before it counts as non-unit (and is
+#: renormalised with a warning).
+_UNIT_TOL = 1e-6
+
 
 # --------------------------------------------------------------------------- 2-D polygons
 def polygon_area(poly):
@@ -58,7 +71,7 @@ def polygon_area(poly):
 
     Examples
     --------
-    >>> from skcontact.datasets._geometry import polygon_area
+    >>> from skcontact._geometry import polygon_area
     >>> polygon_area([[0, 0], [1, 0], [1, 1], [0, 1]])
     1.0
     """
@@ -99,7 +112,7 @@ def convex_hull_2d(points, tol=1e-12):
 
     Examples
     --------
-    >>> from skcontact.datasets._geometry import convex_hull_2d
+    >>> from skcontact._geometry import convex_hull_2d
     >>> convex_hull_2d([[0, 0], [1, 0], [0.5, 0.2], [1, 1], [0, 1]]).shape
     (4, 2)
     """
@@ -143,7 +156,7 @@ def clip_convex_polygons(subject, clip):
 
     Examples
     --------
-    >>> from skcontact.datasets._geometry import clip_convex_polygons, polygon_area
+    >>> from skcontact._geometry import clip_convex_polygons, polygon_area
     >>> a = [[0, 0], [2, 0], [2, 2], [0, 2]]
     >>> b = [[1, 1], [3, 1], [3, 3], [1, 3]]
     >>> polygon_area(clip_convex_polygons(a, b))
@@ -197,7 +210,7 @@ def signed_distance_to_polygon(point, poly):
 
     Examples
     --------
-    >>> from skcontact.datasets._geometry import signed_distance_to_polygon
+    >>> from skcontact._geometry import signed_distance_to_polygon
     >>> sq = [[0, 0], [1, 0], [1, 1], [0, 1]]
     >>> signed_distance_to_polygon([0.5, 0.25], sq), signed_distance_to_polygon([2, 0.5], sq)
     (0.25, -1.0)
@@ -433,7 +446,7 @@ class Block:
 
     Examples
     --------
-    >>> from skcontact.datasets._geometry import box
+    >>> from skcontact._geometry import box
     >>> b = box(0.04, 0.03, 0.02)
     >>> round(b.volume * 1e6, 3), b.center_of_mass().round(4).tolist()
     (24.0, [0.0, 0.0, 0.01])
@@ -783,7 +796,7 @@ def stability_margin(top, supports):
 
     Examples
     --------
-    >>> from skcontact.datasets._geometry import box, stability_margin
+    >>> from skcontact._geometry import box, stability_margin
     >>> base = box(0.04, 0.04, 0.03)
     >>> top = box(0.04, 0.04, 0.02).transformed(0.0, (0.01, 0.0, 0.03))
     >>> round(stability_margin(top, [base]), 4)
@@ -793,3 +806,113 @@ def stability_margin(top, supports):
     if hull.shape[0] == 0:
         return -np.inf
     return signed_distance_to_polygon(top.center_of_mass()[:2], hull)
+
+
+# --------------------------------------------------------------------------- clouds
+def _check_unit_directions(u, what, *, sample=None):
+    """Raise on zero directions, warn on non-unit ones (checks only, returns nothing)."""
+    norms = np.linalg.norm(u, axis=1)
+    where = "" if sample is None else f"sample {sample}: "
+    zero = norms == 0
+    if np.any(zero):
+        raise ValueError(
+            f"{where}{what} {int(np.flatnonzero(zero)[0])} has a zero normal vector; normals must "
+            "be unit vectors."
+        )
+    if np.any(np.abs(norms - 1.0) > _UNIT_TOL):
+        row = int(np.flatnonzero(np.abs(norms - 1.0) > _UNIT_TOL)[0])
+        warnings.warn(
+            f"{where}{what} {row} has a normal of length {norms[row]:.6g}; normals are "
+            "renormalised to unit length.",
+            UserWarning,
+            stacklevel=3,
+        )
+
+
+def _unit(u):
+    """Rows of ``u`` scaled to unit length (zero rows stay zero)."""
+    norms = np.linalg.norm(u, axis=1, keepdims=True)
+    return u / np.where(norms > 0, norms, 1.0)
+
+
+def add_noise(cloud, noise, normal_noise, rng):
+    """Perturb a point cloud's positions and normals with Gaussian noise.
+
+    Parameters
+    ----------
+    cloud : ndarray of shape (n_points, 6)
+        Positions (metres) and unit normals.
+    noise : float
+        Standard deviation (metres) of the noise added to each position coordinate; 0 for none.
+    normal_noise : float
+        Standard deviation of the noise added to each normal coordinate before the normal is
+        renormalised; 0 for none.
+    rng : numpy.random.Generator
+        Source of the noise.
+
+    Returns
+    -------
+    ndarray of shape (n_points, 6)
+        A perturbed copy of ``cloud``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcontact._geometry import add_noise, box
+    >>> cloud = box(0.04, 0.04, 0.02).sample_surface(0.01)
+    >>> noisy = add_noise(cloud, 0.001, 0.05, np.random.default_rng(0))
+    >>> noisy.shape == cloud.shape, bool(np.allclose(np.linalg.norm(noisy[:, 3:], axis=1), 1))
+    (True, True)
+    """
+    out = cloud.copy()
+    if noise > 0:
+        out[:, :3] += rng.normal(scale=noise, size=(cloud.shape[0], 3))
+    if normal_noise > 0:
+        n = out[:, 3:] + rng.normal(scale=normal_noise, size=(cloud.shape[0], 3))
+        out[:, 3:] = n / np.linalg.norm(n, axis=1, keepdims=True)
+    return out
+
+
+def check_cloud(arr, i, what):
+    """Validate a point cloud of positions and normals and return it with unit normals.
+
+    Parameters
+    ----------
+    arr : array-like of shape (n_points, 6)
+        Positions and normals; an empty 1-D array stands for an empty cloud.
+    i : int
+        Index of the scene (or sample) the cloud belongs to, named in error messages.
+    what : str
+        Which cloud this is (``"primary"``, ``"block"``, ...), named in error messages.
+
+    Returns
+    -------
+    ndarray of shape (n_points, 6)
+        A float64 copy whose normals have unit length (non-unit normals are renormalised
+        with a ``UserWarning``).
+
+    Raises
+    ------
+    ValueError
+        If the shape is not ``(n_points, 6)``, a value is NaN or infinite, or a normal is zero.
+
+    Examples
+    --------
+    >>> from skcontact._geometry import check_cloud
+    >>> check_cloud([[0.0, 0.0, 0.0, 0.0, 0.0, 1.0]], 0, "primary").shape
+    (1, 6)
+    """
+    arr = np.asarray(arr, dtype=np.float64)
+    if arr.ndim == 1 and arr.size == 0:
+        arr = arr.reshape(0, 6)
+    if arr.ndim != 2 or arr.shape[1] != 6:
+        raise ValueError(
+            f"Scene {i}: the {what} cloud must have shape (n_points, 6) (position, normal), "
+            f"got {arr.shape}. Estimate missing normals with estimate_normals."
+        )
+    if not np.all(np.isfinite(arr)):
+        row = int(np.flatnonzero(~np.isfinite(arr).all(axis=1))[0])
+        raise ValueError(f"Scene {i}: {what} point {row} contains NaN or infinite values.")
+    if arr.shape[0]:
+        _check_unit_directions(arr[:, 3:], f"{what} point", sample=i)
+    return np.hstack([arr[:, :3], _unit(arr[:, 3:])])
