@@ -17,10 +17,13 @@ scikit-learn transformer :class:`ContactFrameAligner`.
 from __future__ import annotations
 
 import numbers
+import warnings
+from typing import ClassVar
 
 import joblib
 import numpy as np
-from sklearn.base import BaseEstimator, TransformerMixin
+from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
+from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
 from ._contact_sets import check_contact_sets
 from ._estimator import CachedParamNamesMixin
@@ -31,6 +34,7 @@ __all__ = ["ContactFrameAligner", "interaction_frame"]
 GRAVITY = np.array([0.0, 0.0, -1.0])
 
 _ORTHONORMAL_TOL = 1e-6
+_UNIT_TOL = 1e-6  # as in the extractors: relative error on a normal's length
 
 
 # ---------------------------------------------------------------------------- geometry
@@ -83,15 +87,33 @@ def _axis_frames(positions, offsets, origins, axes, *, handedness, reference, to
     q = positions - origins[rep]
     b1 = _reference_directions(axes, reference)
     b2 = np.cross(axes, b1)
-    c1 = np.sum(q * b1[rep], axis=1)
-    c2 = np.sum(q * b2[rep], axis=1)
 
     def total(w):
         return np.bincount(rep, weights=w, minlength=n)
 
-    s11, s12, s22 = total(c1 * c1), total(c1 * c2), total(c2 * c2)
-    m1, m2 = total(c1), total(c2)
-    full = total(np.sum(q * q, axis=1))
+    def moments(q):
+        c1 = np.sum(q * b1[rep], axis=1)
+        c2 = np.sum(q * b2[rep], axis=1)
+        return [
+            total(c1 * c1),
+            total(c1 * c2),
+            total(c2 * c2),
+            total(c1),
+            total(c2),
+            total(np.sum(q * q, axis=1)),
+        ]
+
+    s11, s12, s22, m1, m2, full = moments(q)
+    overflow = ~np.isfinite(np.stack([s11, s12, s22, m1, m2, full])).all(axis=0)
+    if np.any(overflow) and np.all(np.isfinite(q)):
+        # Squares of coordinates beyond ~1e154 overflow. Every decision below compares
+        # quantities of equal degree in q, so scaling a set by a positive constant leaves the
+        # frame unchanged: redo those sets with q divided by its largest coordinate (the
+        # other sets are divided by 1.0, which is exact).
+        peak = np.zeros(n)
+        np.maximum.at(peak, rep, np.max(np.abs(q), axis=1))
+        scale = np.where(overflow & (peak > 0), peak, 1.0)
+        s11, s12, s22, m1, m2, full = moments(q / scale[rep][:, None])
     trace = s11 + s22
     cnt = counts.astype(np.float64)
 
@@ -134,17 +156,38 @@ def _set_means(positions, offsets):
     counts = np.diff(offsets)
     rep = np.repeat(np.arange(n), counts)
     sums = np.stack([np.bincount(rep, weights=positions[:, k], minlength=n) for k in range(3)], 1)
-    return sums / np.maximum(counts, 1)[:, None]
+    means = sums / np.maximum(counts, 1)[:, None]
+    bad = ~np.isfinite(means).all(axis=1)
+    if np.any(bad) and np.all(np.isfinite(positions)):
+        # The sum overflowed (coordinates near the float64 limit): average the coordinates
+        # divided by the count instead, which cannot overflow. Only for those sets, so that
+        # every other mean stays bitwise what it was.
+        w = positions / np.maximum(counts, 1)[rep][:, None]
+        stable = np.stack([np.bincount(rep, weights=w[:, k], minlength=n) for k in range(3)], 1)
+        means[bad] = stable[bad]
+    return means
 
 
-def _check_handedness(handedness):
-    if handedness not in ("right", "left"):
-        raise ValueError(f"handedness must be 'right' or 'left', got {handedness!r}.")
+def _unit_rows(v):
+    """Rows of ``v`` scaled to unit length without overflow or underflow.
 
-
-def _check_tol(tol):
-    if not isinstance(tol, numbers.Real) or not (0.0 <= tol < 1.0):
-        raise ValueError(f"tol must be a real number in [0, 1), got {tol!r}.")
+    Returns the unit rows and a mask of the rows that have no direction (zero or non-finite);
+    those rows come back unchanged. Rows whose plain norm is finite and non-zero are divided
+    by it exactly as before; the others are first scaled by their largest component.
+    """
+    v = np.asarray(v, dtype=np.float64)
+    norms = np.linalg.norm(v, axis=1, keepdims=True)
+    finite = np.isfinite(v).all(axis=1)
+    peak = np.max(np.abs(np.where(finite[:, None], v, 0.0)), axis=1, keepdims=True)
+    none = ~finite | (peak[:, 0] == 0)
+    plain = np.isfinite(norms[:, 0]) & (norms[:, 0] > 0)
+    out = v / np.where(plain[:, None], norms, 1.0)
+    redo = ~plain & ~none
+    if np.any(redo):
+        scaled = v[redo] / peak[redo]
+        out[redo] = scaled / np.linalg.norm(scaled, axis=1, keepdims=True)
+    out[none] = v[none]
+    return out, none
 
 
 def _check_vector(value, name, *, unit=False):
@@ -152,13 +195,24 @@ def _check_vector(value, name, *, unit=False):
     if arr.shape != (3,) or not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be a finite array of shape (3,), got {value!r}.")
     if unit:
-        norm = np.linalg.norm(arr)
-        if norm == 0:
+        out, none = _unit_rows(arr[None])
+        if none[0]:
             raise ValueError(f"{name} must be a non-zero vector.")
-        arr = arr / norm
+        arr = out[0]
     return arr
 
 
+@validate_params(
+    {
+        "points": ["array-like"],
+        "origin": ["array-like", None],
+        "axis": ["array-like"],
+        "handedness": [StrOptions({"right", "left"})],
+        "reference": ["array-like", None],
+        "tol": [Interval(numbers.Real, 0.0, 1.0, closed="left")],
+    },
+    prefer_skip_nested_validation=True,
+)
 def interaction_frame(
     points, origin=None, axis=GRAVITY, *, handedness="right", reference=None, tol=1e-9
 ):
@@ -231,8 +285,6 @@ def interaction_frame(
     >>> np.round(R.T @ pts[0], 6) + 0.0
     array([0., 2., 0.])
     """
-    _check_handedness(handedness)
-    _check_tol(tol)
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim == 1 and pts.size == 0:
         pts = pts.reshape(0, 3)
@@ -350,11 +402,20 @@ class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator
         :func:`interaction_frame`.
     tol : float, default=1e-9
         For ``frame="axis"``: relative tolerance that decides degenerate sets.
+    normal_columns : "auto", None or sequence of int triples, default="auto"
+        Direction columns that hold unit normals: a normal of length off 1 by more than 1e-6
+        is renormalised with a ``UserWarning`` and a zero normal raises ``ValueError``;
+        other direction columns (forces) are rotated as they are. ``"auto"``: ``(3, 4, 5)``
+        when ``direction_columns`` is None and d is 6 or 9 (the default layouts), none
+        otherwise. None or ``[]``: no column is treated as a normal (e.g. forces in
+        columns 3:6).
 
     Attributes
     ----------
-    n_features_in_ : int
-        Number of features per contact seen in :meth:`fit`.
+    n_contact_features_ : int
+        Number of features per contact seen in :meth:`fit` (the per-contact width, named as
+        in the kernels). There is no ``n_features_in_``: the input is contact sets, not a
+        2-D array, and scikit-learn requires that attribute only of array estimators.
 
     See Also
     --------
@@ -397,6 +458,7 @@ class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator
         handedness="right",
         reference=None,
         tol=1e-9,
+        normal_columns="auto",
     ):
         self.frame = frame
         self.origin = origin
@@ -410,6 +472,7 @@ class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator
         self.handedness = handedness
         self.reference = reference
         self.tol = tol
+        self.normal_columns = normal_columns
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
@@ -418,33 +481,43 @@ class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator
         tags.input_tags.three_d_array = True
         return tags
 
+    _parameter_constraints: ClassVar[dict] = {
+        "frame": [StrOptions({"axis", "full"})],
+        "origin": [StrOptions({"auto", "metadata", "mean"}), "array-like"],
+        "axis": [StrOptions({"auto", "metadata"}), "array-like"],
+        "rotation": [StrOptions({"metadata"}), "array-like"],
+        "origin_key": [str],
+        "axis_key": [str],
+        "rotation_key": [str],
+        "position_columns": ["array-like", None],
+        "direction_columns": ["array-like", None],
+        "normal_columns": [StrOptions({"auto"}), "array-like", None],
+        "handedness": [StrOptions({"right", "left"})],
+        "reference": ["array-like", None],
+        "tol": [Interval(numbers.Real, 0.0, 1.0, closed="left")],
+    }
+
     # ------------------------------------------------------------------ validation
     def _validate_params_for(self, X):
-        if self.frame not in ("axis", "full"):
-            raise ValueError(f"frame must be 'axis' or 'full', got {self.frame!r}.")
-        _check_handedness(self.handedness)
-        _check_tol(self.tol)
+        """Checks that depend on the data (the parameters' types are checked at fit)."""
         if self.reference is not None:
             _check_vector(self.reference, "reference", unit=True)
         if len(X) or X.n_features:
             _resolve_columns(self.position_columns, self.direction_columns, X.n_features)
+            self._normal_columns(X.n_features)
         self._origin_mode(X)
         if self.frame == "axis":
             mode = self._axis_mode(X)
             if mode == "metadata":
                 axes = self._metadata(X, self.axis_key, (3,), "axis")
-                norms = np.linalg.norm(axes, axis=1)
-                if np.any(norms == 0):
-                    i = int(np.flatnonzero(norms == 0)[0])
+                _, none = _unit_rows(axes)
+                if np.any(none):
+                    i = int(np.flatnonzero(none)[0])
                     raise ValueError(f"Sample {i}: metadata[{self.axis_key!r}] is a zero vector.")
             elif not isinstance(self.axis, str):
                 _check_vector(self.axis, "axis", unit=True)
         else:
             if isinstance(self.rotation, str):
-                if self.rotation != "metadata":
-                    raise ValueError(
-                        f"rotation must be 'metadata' or a (3, 3) array, got {self.rotation!r}."
-                    )
                 rots = self._metadata(X, self.rotation_key, (3, 3), "rotation")
             else:
                 rot = np.asarray(self.rotation, dtype=np.float64)
@@ -466,19 +539,74 @@ class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator
                     "must be the frame axes in world coordinates."
                 )
 
+    def _normal_columns(self, d):
+        """The column triples holding unit normals, shape (k, 3)."""
+        cols = self.normal_columns
+        if isinstance(cols, str):
+            if self.direction_columns is None and d in (6, 9):
+                return np.array([[3, 4, 5]], dtype=np.int64)
+            return np.empty((0, 3), dtype=np.int64)
+        if cols is None:
+            return np.empty((0, 3), dtype=np.int64)
+        cols = np.asarray(cols)
+        if cols.size == 0:
+            return np.empty((0, 3), dtype=np.int64)
+        _, dirs = _resolve_columns(self.position_columns, self.direction_columns, d)
+        if not np.issubdtype(cols.dtype, np.integer) or cols.size % 3:
+            raise ValueError(
+                "normal_columns must be a sequence of column triples (or a flat list of 3k "
+                f"integers), got {self.normal_columns!r}."
+            )
+        cols = cols.reshape(-1, 3).astype(np.int64)
+        known = {tuple(t) for t in dirs.tolist()}
+        for t in cols.tolist():
+            if tuple(t) not in known:
+                raise ValueError(
+                    f"normal_columns {tuple(t)} is not one of the direction_columns "
+                    f"{sorted(known)}; normals must be direction columns (rotated, not moved)."
+                )
+        return cols
+
+    def _check_normals(self, X):
+        """Reject zero normals, warn about non-unit ones; return (triples, any non-unit)."""
+        cols = self._normal_columns(X.n_features)
+        renorm = False
+        for t in cols:
+            u = X.points[:, t]
+            norms = np.linalg.norm(u, axis=1)
+            off = ~(np.abs(norms - 1.0) <= _UNIT_TOL)
+            if not np.any(off):
+                continue
+            rows = np.flatnonzero(off)
+            _, zero = _unit_rows(u[rows])
+            columns = tuple(int(c) for c in t)
+            j = int(rows[np.flatnonzero(zero)[0]]) if np.any(zero) else int(rows[0])
+            i = int(np.searchsorted(X.offsets, j, side="right") - 1)
+            where = f"Sample {i}: contact {j - int(X.offsets[i])}"
+            if np.any(zero):
+                raise ValueError(
+                    f"{where} has a zero normal vector in columns {columns}; normals must be "
+                    "unit vectors (pass normal_columns=None if these columns are not normals)."
+                )
+            warnings.warn(
+                f"{where} has a normal of length {norms[j]:.6g} in columns {columns}; "
+                "normals are renormalised to unit length (pass normal_columns=None if these "
+                "columns are not normals).",
+                UserWarning,
+                stacklevel=3,
+            )
+            renorm = True
+        return cols, renorm
+
     def _origin_mode(self, X):
         origin = self.origin
         if isinstance(origin, str):
             if origin == "auto":
                 return "metadata" if self.origin_key in X.metadata else "mean"
-            if origin == "mean":
-                return "mean"
             if origin == "metadata":
                 self._metadata(X, self.origin_key, (3,), "origin")
                 return "metadata"
-            raise ValueError(
-                f"origin must be 'auto', 'metadata', 'mean' or a point, got {origin!r}."
-            )
+            return "mean"
         _check_vector(origin, "origin")
         return "constant"
 
@@ -487,10 +615,8 @@ class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator
         if isinstance(axis, str):
             if axis == "auto":
                 return "metadata" if self.axis_key in X.metadata else "constant"
-            if axis == "metadata":
-                self._metadata(X, self.axis_key, (3,), "axis")
-                return "metadata"
-            raise ValueError(f"axis must be 'auto', 'metadata' or a vector, got {axis!r}.")
+            self._metadata(X, self.axis_key, (3,), "axis")
+            return "metadata"
         return "constant"
 
     @staticmethod
@@ -514,6 +640,7 @@ class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator
         return arr
 
     # ------------------------------------------------------------------ API
+    @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
         """Validate the parameters and record the number of contact features.
 
@@ -531,7 +658,7 @@ class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator
         """
         X = check_contact_sets(X)
         self._validate_params_for(X)
-        self.n_features_in_ = X.n_features
+        self.n_contact_features_ = X.n_features
         return self
 
     def transform(self, X):
@@ -550,8 +677,11 @@ class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator
             ``X`` (derived :attr:`~ContactSets.source`, same :attr:`~ContactSets.indices`),
             with metadata ``"frame_rotation"`` and ``"frame_origin"`` added.
         """
-        X = check_contact_sets(X, n_features=getattr(self, "n_features_in_", None))
+        # Stateless: the parameters may have changed since fit (or there was none).
+        self._validate_params()
+        X = check_contact_sets(X, n_features=getattr(self, "n_contact_features_", None))
         self._validate_params_for(X)
+        self._check_normals(X)
         params = self.get_params()
         tag = "ContactFrameAligner:" + joblib.hash(params)
         if len(X) == 0:
@@ -559,7 +689,31 @@ class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator
             metadata["frame_rotation"] = np.empty((0, 3, 3))
             metadata["frame_origin"] = np.empty((0, 3))
             return X.derive(X.points, tag=tag, metadata=metadata)
+        self._check_overflow(X)
         return X.map(self._align, tag=tag)
+
+    def _check_overflow(self, X):
+        """Raise, naming the sample, if a contact of ``X`` overflows in its frame."""
+        # |R^T (p - rho)| <= sqrt(3) (|p| + |rho|) entrywise: below 1e307 nothing can overflow,
+        # so only data that large pays for aligning the view on its own to look.
+        pos_cols, _ = _resolve_columns(self.position_columns, self.direction_columns, X.n_features)
+        big = X.points.size and np.max(np.abs(X.points[:, pos_cols])) > 1e307
+        if not big and self._origin_mode(X) == "metadata":
+            big = np.max(np.abs(np.asarray(X.metadata[self.origin_key], dtype=np.float64))) > 1e307
+        elif not big and self._origin_mode(X) == "constant":
+            big = np.max(np.abs(np.asarray(self.origin, dtype=np.float64))) > 1e307
+        if not big:
+            return
+        points = self._align(X, keep_overflow=True)[0]
+        finite = np.isfinite(points).all(axis=1)
+        if not np.all(finite):
+            j = int(np.flatnonzero(~finite)[0])
+            i = int(np.searchsorted(X.offsets, j, side="right") - 1)
+            raise ValueError(
+                f"Sample {i}: contact {j - int(X.offsets[i])} overflows float64 in the "
+                "interaction frame (its coordinates relative to the origin exceed ~1e308); "
+                "express positions in metres or move the origin closer to the contacts."
+            )
 
     def _frames(self, X):
         """Per-sample (rotations, origins) for validated sets ``X``."""
@@ -584,11 +738,11 @@ class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator
         else:
             axis = GRAVITY if isinstance(self.axis, str) else self.axis
             axes = np.tile(np.asarray(axis, dtype=np.float64), (n, 1))
-        # Rows the validation rejects (zero or non-finite axes) can only occur outside the
-        # requested view when a whole root is mapped; keep them finite there.
-        norms = np.linalg.norm(axes, axis=1, keepdims=True)
-        ok = np.isfinite(norms) & (norms > 0)
-        axes = np.where(ok, axes / np.where(ok, norms, 1.0), GRAVITY)
+        # Axes of any finite magnitude are normalised (overflow-safe). Rows the validation
+        # rejects (zero or non-finite axes) can only occur outside the requested view when a
+        # whole root is mapped; keep them finite there.
+        axes, none = _unit_rows(axes)
+        axes = np.where(none[:, None], GRAVITY, axes)
         ref = None if self.reference is None else _check_vector(self.reference, "", unit=True)
         rots = _axis_frames(
             positions,
@@ -601,22 +755,38 @@ class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator
         )
         return rots, origins
 
-    def _align(self, X):
+    def _align(self, X, keep_overflow=False):
         """The set-by-set mapping handed to :meth:`ContactSets.map`."""
         pos_cols, dir_cols = _resolve_columns(
             self.position_columns, self.direction_columns, X.n_features
         )
         rots, origins = self._frames(X)
-        # Keep rows outside a validated view finite (see _frames).
+        # Keep rows outside a validated view finite (see _frames). Inside the view origins and
+        # frames are finite: means and second moments are computed overflow-safe, and a
+        # contact that overflows relative to its origin is reported by transform.
         origins = np.where(np.isfinite(origins), origins, 0.0)
         bad = ~np.isfinite(rots).all(axis=(1, 2))
         rots[bad] = np.eye(3)
         rep = np.repeat(np.arange(len(X)), X.counts)
         rt = rots[rep]  # (n_total, 3, 3)
-        out = X.points.copy()
-        out[:, pos_cols] = np.einsum("kji,kj->ki", rt, X.points[:, pos_cols] - origins[rep])
+        points = X.points
+        normal_cols = self._normal_columns(X.n_features)
+        if normal_cols.size:
+            # Renormalise the non-unit normals (transform warned); unit ones stay bitwise.
+            points = points.copy()
+            for cols in normal_cols:
+                u = points[:, cols]
+                off = ~(np.abs(np.linalg.norm(u, axis=1) - 1.0) <= _UNIT_TOL)
+                if np.any(off):
+                    points[np.ix_(off, cols)] = _unit_rows(u[off])[0]
+        out = points.copy()
+        out[:, pos_cols] = np.einsum("kji,kj->ki", rt, points[:, pos_cols] - origins[rep])
         for cols in dir_cols:
-            out[:, cols] = np.einsum("kji,kj->ki", rt, X.points[:, cols])
+            out[:, cols] = np.einsum("kji,kj->ki", rt, points[:, cols])
+        if not keep_overflow:
+            # Contacts of the view that overflow were reported by transform; rows outside it
+            # must stay finite for the derived dataset.
+            out[~np.isfinite(out)] = 0.0
         metadata = dict(X.metadata)
         metadata["frame_rotation"] = rots
         metadata["frame_origin"] = origins

@@ -1,5 +1,7 @@
 """Tests for skcontact.frames: interaction frames (paper Section 2.2)."""
 
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import assume, given, settings
@@ -193,7 +195,9 @@ def test_full_frame_by_hand_d9_and_passthrough():
     R = np.stack([rotation_from_quaternion(rng.normal(size=4)) for _ in sets])
     o = rng.normal(size=(3, 3))
     X = ContactSets.from_list(sets, metadata={"rotation": R, "origin": o})
-    Xt = ContactFrameAligner(frame="full", origin="metadata").fit_transform(X)
+    # Random columns 3:9, not normals: rotated only, never renormalised.
+    aligner = ContactFrameAligner(frame="full", origin="metadata", normal_columns=None)
+    Xt = aligner.fit_transform(X)
     for i, P in enumerate(sets):
         expected = np.empty_like(P)
         for j, row in enumerate(P):
@@ -329,9 +333,9 @@ def test_errors_name_the_problem():
     Xr = ContactSets.from_list(list(X), metadata={"rotation": bad})
     with pytest.raises(ValueError, match="Sample 1: .* not orthonormal"):
         ContactFrameAligner(frame="full").transform(Xr)
-    with pytest.raises(ValueError, match="frame must be"):
+    with pytest.raises(ValueError, match="'frame' parameter of ContactFrameAligner"):
         ContactFrameAligner(frame="palm").fit(X)
-    with pytest.raises(ValueError, match="handedness"):
+    with pytest.raises(ValueError, match="'handedness' parameter of ContactFrameAligner"):
         ContactFrameAligner(handedness="up").fit(X)
     with pytest.raises(ValueError, match="default columns"):
         ContactFrameAligner().fit([np.ones((2, 7))])
@@ -339,7 +343,7 @@ def test_errors_name_the_problem():
         ContactFrameAligner(direction_columns=[(2, 3, 4)]).fit(X)
     with pytest.raises(ValueError, match="lie in"):
         ContactFrameAligner(direction_columns=[(6, 7, 8)]).fit(X)
-    with pytest.raises(ValueError, match="origin must be"):
+    with pytest.raises(ValueError, match="'origin' parameter of ContactFrameAligner"):
         ContactFrameAligner(origin="centre").fit(X)
     with pytest.raises(ValueError, match="axis must be a non-zero"):
         ContactFrameAligner(axis=[0, 0, 0]).fit(X)
@@ -443,3 +447,90 @@ def test_sklearn_tags_and_stateless():
     assert tags.requires_fit is False
     out = ContactFrameAligner().transform([np.ones((1, 3))])
     assert out.n_features == 3
+
+
+# ---------------------------------------------------------------------------- issue #20 item 6
+
+
+def test_overflowing_axis_is_normalised_not_replaced_by_gravity():
+    P = np.array([[0.0, 1.0, 0.2, 0, 0, 1], [0.0, -0.5, 0.3, 0, 0, 1], [0.1, 0.7, 0.0, 0, 0, 1]])
+    origin = np.zeros((1, 3))
+    expected = ContactFrameAligner(axis=[1.0, 0.0, 0.0]).fit_transform(
+        ContactSets.from_list([P], metadata={"origin": origin})
+    )
+    for axis in ([[1e200, 0.0, 0.0]], [[1e-200, 0.0, 0.0]]):
+        X = ContactSets.from_list([P], metadata={"origin": origin, "axis": axis})
+        out = ContactFrameAligner().fit_transform(X)
+        np.testing.assert_allclose(out.metadata["frame_rotation"][0][:, 0], [1.0, 0.0, 0.0])
+        np.testing.assert_allclose(out.points, expected.points, atol=1e-15)
+    const = ContactFrameAligner(axis=[3e300, 0.0, 0.0], origin=[0.0, 0.0, 0.0]).fit_transform([P])
+    np.testing.assert_allclose(const.points, expected.points, atol=1e-15)
+
+
+def test_overflowing_mean_is_computed_stably_not_replaced_by_zero():
+    P = np.array([[1.5e308, 0.0, 0.0], [1.7e308, 2.0, 0.0]])
+    Q = np.array([[1.0, 0.0, 0.0], [3.0, 0.0, 2.0]])
+    out = ContactFrameAligner(frame="full", rotation=np.eye(3), origin="mean").fit_transform([Q, P])
+    mean = P[0] / 2 + P[1] / 2  # an independent overflow-free mean
+    np.testing.assert_array_equal(out.metadata["frame_origin"][1], mean)
+    np.testing.assert_allclose(out[1], P - mean)
+    # The set that did not overflow keeps its plain mean, bitwise.
+    np.testing.assert_array_equal(out.metadata["frame_origin"][0], Q.sum(axis=0) / 2)
+
+
+def test_second_moments_beyond_1e154_keep_the_frame():
+    rng = np.random.default_rng(3)
+    P = rng.normal(size=(6, 3))
+    R, _ = interaction_frame(P, np.zeros(3), [0, 0, -1])
+    for scale in (1e200, 1e300):
+        Rs, _ = interaction_frame(P * scale, np.zeros(3), [0, 0, -1])
+        np.testing.assert_allclose(Rs, R, atol=1e-12)
+    out = ContactFrameAligner(origin=[0.0, 0.0, 0.0]).fit_transform([P, P * 1e250])
+    np.testing.assert_allclose(out.metadata["frame_rotation"][1], R, atol=1e-12)
+
+
+def test_contacts_overflowing_in_the_frame_raise_naming_the_sample():
+    ok = np.array([[0.0, 0.0, 0.0]])
+    far = np.array([[1.7e308, 0.0, 0.0]])
+    aligner = ContactFrameAligner(frame="full", rotation=np.eye(3), origin=[-1.7e308, 0.0, 0.0])
+    with pytest.raises(ValueError, match="Sample 1: contact 0 overflows float64"):
+        aligner.fit_transform([ok, far])
+    # The overflowing sample outside a view does not break aligning the view.
+    X = ContactSets.from_list([ok, far])
+    np.testing.assert_array_equal(aligner.transform(X[[0]])[0], ok - [-1.7e308, 0.0, 0.0])
+
+
+def test_non_unit_normals_warn_and_are_renormalised():
+    P = np.array([[0.0, 0.0, 0.0, 0.0, 0.0, 2.0], [1.0, 0.0, 0.0, 0.0, 1.0, 0.0]])
+    frame = {"frame": "full", "rotation": np.eye(3), "origin": [0.0, 0.0, 0.0]}
+    with pytest.warns(UserWarning, match="Sample 1: contact 0 has a normal of length 2"):
+        out = ContactFrameAligner(**frame).fit_transform([P[1:], P])
+    np.testing.assert_array_equal(out[1][:, 3:], [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
+    huge = P.copy()
+    huge[0, 3:] = [1e200, 0.0, 0.0]
+    with pytest.warns(UserWarning, match="renormalised"):
+        out = ContactFrameAligner(**frame).fit_transform([huge])
+    np.testing.assert_array_equal(out[0][0, 3:], [1.0, 0.0, 0.0])
+    zero = P.copy()
+    zero[1, 3:] = 0.0
+    with pytest.raises(ValueError, match="Sample 0: contact 1 has a zero normal"):
+        ContactFrameAligner(**frame).fit_transform([zero])
+    # Columns that are not normals (forces) pass through as they are, with no warning.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out = ContactFrameAligner(**frame, normal_columns=None).fit_transform([zero])
+    np.testing.assert_array_equal(out[0], zero)
+    with pytest.raises(ValueError, match="not one of the direction_columns"):
+        ContactFrameAligner(**frame, normal_columns=[(0, 1, 2)]).fit_transform([P])
+
+
+def test_parameters_checked_at_fit_and_transform_whatever_the_size():
+    with pytest.raises(ValueError, match="'tol' parameter of ContactFrameAligner"):
+        ContactFrameAligner(tol=2.0).fit(ContactSets.from_list([], n_features=6))
+    with pytest.raises(TypeError, match="'handedness' parameter of ContactFrameAligner"):
+        ContactFrameAligner(handedness=1).transform([np.zeros((1, 3))])
+    with pytest.raises(ValueError, match="'tol' parameter of interaction_frame"):
+        interaction_frame(np.zeros((1, 3)), tol=-1.0)
+    aligner = ContactFrameAligner().fit([np.zeros((1, 3))])
+    assert aligner.n_contact_features_ == 3
+    assert not hasattr(aligner, "n_features_in_")
