@@ -809,9 +809,46 @@ def stability_margin(top, supports):
 
 
 # --------------------------------------------------------------------------- clouds
+def _unit_rows(v):
+    """Rows of ``v`` scaled to unit length without overflow or underflow.
+
+    Returns the unit rows and a mask of the rows without a direction (all zero or not
+    finite), which come back unchanged. Rows whose plain norm is finite and non-zero are
+    divided by it exactly as a plain ``v / norm(v)`` would; the others (components beyond
+    ~1e154 or below ~1e-154) are first scaled by their largest component.
+    """
+    v = np.asarray(v, dtype=np.float64)
+    with np.errstate(over="ignore", under="ignore"):
+        norms = np.linalg.norm(v, axis=1, keepdims=True)
+    finite = np.isfinite(v).all(axis=1)
+    peak = np.max(np.abs(np.where(finite[:, None], v, 0.0)), axis=1, keepdims=True)
+    none = ~finite | (peak[:, 0] == 0)
+    plain = np.isfinite(norms[:, 0]) & (norms[:, 0] > 0)
+    out = v / np.where(plain[:, None], norms, 1.0)
+    redo = ~plain & ~none
+    if np.any(redo):
+        scaled = v[redo] / peak[redo]
+        out[redo] = scaled / np.linalg.norm(scaled, axis=1, keepdims=True)
+    out[none] = v[none]
+    return out, none
+
+
+def _row_norms(v):
+    """Euclidean row norms of ``v``, overflow- and underflow-safe (inf only if not finite)."""
+    v = np.asarray(v, dtype=np.float64)
+    with np.errstate(over="ignore", under="ignore"):
+        norms = np.linalg.norm(v, axis=1)
+    redo = ~(np.isfinite(norms) & (norms > 0)) & np.isfinite(v).all(axis=1)
+    if np.any(redo):
+        peak = np.max(np.abs(v[redo]), axis=1)
+        safe = np.where(peak > 0, peak, 1.0)
+        norms[redo] = peak * np.linalg.norm(v[redo] / safe[:, None], axis=1)
+    return norms
+
+
 def _check_unit_directions(u, what, *, sample=None):
     """Raise on zero directions, warn on non-unit ones (checks only, returns nothing)."""
-    norms = np.linalg.norm(u, axis=1)
+    norms = _row_norms(u)
     where = "" if sample is None else f"sample {sample}: "
     zero = norms == 0
     if np.any(zero):
@@ -830,9 +867,8 @@ def _check_unit_directions(u, what, *, sample=None):
 
 
 def _unit(u):
-    """Rows of ``u`` scaled to unit length (zero rows stay zero)."""
-    norms = np.linalg.norm(u, axis=1, keepdims=True)
-    return u / np.where(norms > 0, norms, 1.0)
+    """Rows of ``u`` scaled to unit length, overflow-safe (zero rows stay zero)."""
+    return _unit_rows(u)[0]
 
 
 def add_noise(cloud, noise, normal_noise, rng):

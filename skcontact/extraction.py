@@ -17,14 +17,16 @@ import itertools
 import numbers
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 import joblib
 import numpy as np
 from joblib import Parallel, delayed
 from scipy.spatial import cKDTree
-from sklearn.base import BaseEstimator, TransformerMixin, clone
+from sklearn.base import BaseEstimator, TransformerMixin, _fit_context, clone
 from sklearn.linear_model import LogisticRegression
 from sklearn.utils import check_random_state
+from sklearn.utils._param_validation import HasMethods, Interval, StrOptions, validate_params
 from sklearn.utils.validation import check_is_fitted
 
 from ._contact_sets import check_contact_sets
@@ -43,16 +45,6 @@ __all__ = [
 
 _GRAVITY = np.array([0.0, 0.0, -1.0])
 _N_TAXEL_FEATURES = 7
-
-
-def _check_positive_real(value, name):
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, numbers.Real)
-        or not (np.isfinite(value) and value > 0)
-    ):
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}.")
-    return float(value)
 
 
 # ============================================================================ tactile
@@ -97,8 +89,9 @@ class TactileContactExtractor(TransformerMixin, CachedParamNamesMixin, BaseEstim
     reading_scale_ : float
         Their standard deviation (``ddof=0``); 1.0 when it is zero (a single contact taxel or
         equal readings), NaN if there were no contact taxels.
-    n_features_in_ : int
-        Always 7 (features per taxel).
+    n_contact_features_ : int
+        Always 7 (features per taxel of the input; the output has 6). There is no
+        ``n_features_in_``: the input is sets of taxels, not a 2-D array.
 
     See Also
     --------
@@ -127,6 +120,11 @@ class TactileContactExtractor(TransformerMixin, CachedParamNamesMixin, BaseEstim
     array([0., 2.])
     """
 
+    _parameter_constraints: ClassVar[dict] = {
+        "threshold": [Interval(numbers.Real, None, None, closed="neither")],
+        "representation": [StrOptions({"normal", "force"})],
+    }
+
     def __init__(self, threshold=15.0, representation="normal"):
         self.threshold = threshold
         self.representation = representation
@@ -138,18 +136,11 @@ class TactileContactExtractor(TransformerMixin, CachedParamNamesMixin, BaseEstim
         return tags
 
     def _validate(self, X):
-        if (
-            isinstance(self.threshold, bool)
-            or not isinstance(self.threshold, numbers.Real)
-            or (not np.isfinite(self.threshold))
-        ):
-            raise ValueError(f"threshold must be a finite number, got {self.threshold!r}.")
-        if self.representation not in ("normal", "force"):
-            raise ValueError(
-                f"representation must be 'normal' or 'force', got {self.representation!r}."
-            )
         X = check_contact_sets(X)
-        if len(X) and X.n_features != _N_TAXEL_FEATURES:
+        if len(X) == 0 and X.n_features != _N_TAXEL_FEATURES:
+            # No sample at all ([] or an empty array): an empty dataset of taxel arrays.
+            X = X.derive(np.empty((0, _N_TAXEL_FEATURES)), tag="TactileContactExtractor:input")
+        if X.n_features != _N_TAXEL_FEATURES:
             raise ValueError(
                 f"Taxel arrays must have {_N_TAXEL_FEATURES} columns (x, y, z, u_x, u_y, u_z, "
                 f"reading), got {X.n_features}."
@@ -163,6 +154,7 @@ class TactileContactExtractor(TransformerMixin, CachedParamNamesMixin, BaseEstim
                 _check_unit_directions(X.points[a:b][rows, 3:6], "contact taxel", sample=int(i))
         return X, contact
 
+    @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
         """Learn the reading statistics of the contact taxels.
 
@@ -194,7 +186,7 @@ class TactileContactExtractor(TransformerMixin, CachedParamNamesMixin, BaseEstim
                 scale = 1.0
         self.reading_median_ = median
         self.reading_scale_ = scale
-        self.n_features_in_ = _N_TAXEL_FEATURES
+        self.n_contact_features_ = _N_TAXEL_FEATURES
         return self
 
     def transform(self, X):
@@ -212,6 +204,7 @@ class TactileContactExtractor(TransformerMixin, CachedParamNamesMixin, BaseEstim
             provenance-linked to ``X``.
         """
         check_is_fitted(self)
+        self._validate_params()
         X, _ = self._validate(X)
         if len(X) == 0:
             return X.derive(np.empty((0, 6)), tag="TactileContactExtractor:empty")
@@ -283,6 +276,24 @@ class Scene:
             self.axis = np.asarray(self.axis, dtype=np.float64)
 
 
+#: Largest extent (metres) of a scene's two clouds: squared distances between its points must
+#: stay finite in the KD-tree's neighbour search (scipy raises "value of p too large" beyond).
+_MAX_EXTENT = 1e150
+
+
+def _check_extent(primary, secondary, i):
+    pts = np.vstack([primary[:, :3], secondary[:, :3]])
+    if pts.shape[0] == 0:
+        return
+    extent = float(np.max(pts.max(axis=0) - pts.min(axis=0)))
+    if not extent <= _MAX_EXTENT:
+        raise ValueError(
+            f"Scene {i}: the primary and secondary clouds span {extent:.3g} m; distances beyond "
+            f"{_MAX_EXTENT:.0e} overflow float64 in the neighbour search. Positions are in "
+            "metres: rescale them (or drop far-away points)."
+        )
+
+
 def _check_scenes(X):
     if isinstance(X, Scene | Mapping) or not isinstance(X, Sequence) or isinstance(X, str):
         raise TypeError(
@@ -308,6 +319,7 @@ def _check_scenes(X):
             )
         primary = check_cloud(parts[0], i, "primary")
         secondary = check_cloud(parts[1], i, "secondary")
+        _check_extent(primary, secondary, i)
         origin, axis = parts[2], parts[3]
         if origin is not None:
             origin = np.asarray(origin, dtype=np.float64)
@@ -339,6 +351,15 @@ def _features(primary, secondary, sigma, cutoff):
     return out
 
 
+@validate_params(
+    {
+        "primary": ["array-like"],
+        "secondary": ["array-like"],
+        "sigma": [Interval(numbers.Real, 0, None, closed="neither")],
+        "cutoff": [Interval(numbers.Real, 0, None, closed="neither")],
+    },
+    prefer_skip_nested_validation=True,
+)
 def proximity_features(primary, secondary, *, sigma=0.005, cutoff=4.0):
     r"""Proximity features of each primary point with respect to a secondary cloud.
 
@@ -383,11 +404,10 @@ def proximity_features(primary, secondary, *, sigma=0.005, cutoff=4.0):
     >>> np.round(proximity_features(primary, secondary, sigma=0.005), 4)
     array([[ 0.3679, -0.3679]])
     """
-    sigma = _check_positive_real(sigma, "sigma")
-    cutoff = _check_positive_real(cutoff, "cutoff")
     primary = check_cloud(primary, 0, "primary")
     secondary = check_cloud(secondary, 0, "secondary")
-    return _features(primary, secondary, sigma, cutoff)
+    _check_extent(primary, secondary, 0)
+    return _features(primary, secondary, float(sigma), float(cutoff))
 
 
 def _parse_point_labels(y, scenes):
@@ -578,6 +598,13 @@ class PointCloudContactExtractor(TransformerMixin, CachedParamNamesMixin, BaseEs
     ([81], True)
     """
 
+    _parameter_constraints: ClassVar[dict] = {
+        "sigma": [Interval(numbers.Real, 0, None, closed="neither")],
+        "cutoff": [Interval(numbers.Real, 0, None, closed="neither")],
+        "classifier": [HasMethods(["fit", "predict"]), None],
+        "n_jobs": [numbers.Integral, None],
+    }
+
     def __init__(self, sigma=0.005, cutoff=4.0, classifier=None, n_jobs=None):
         self.sigma = sigma
         self.cutoff = cutoff
@@ -591,8 +618,7 @@ class PointCloudContactExtractor(TransformerMixin, CachedParamNamesMixin, BaseEs
         return tags
 
     def _scene_features(self, scenes, subsets=None):
-        sigma = _check_positive_real(self.sigma, "sigma")
-        cutoff = _check_positive_real(self.cutoff, "cutoff")
+        sigma, cutoff = float(self.sigma), float(self.cutoff)
         if subsets is None:
             subsets = [None] * len(scenes)
 
@@ -606,6 +632,7 @@ class PointCloudContactExtractor(TransformerMixin, CachedParamNamesMixin, BaseEs
             )
         return [one(s, idx) for s, idx in zip(scenes, subsets)]
 
+    @_fit_context(prefer_skip_nested_validation=False)
     def fit(self, X, y):
         """Train the point classifier on the labelled primary points.
 
@@ -653,6 +680,7 @@ class PointCloudContactExtractor(TransformerMixin, CachedParamNamesMixin, BaseEs
             Per scene, whether each primary point is a contact.
         """
         check_is_fitted(self)
+        self._validate_params()  # sigma and cutoff are read here, not only at fit
         return self._predict(_check_scenes(X))
 
     def _predict(self, scenes):
@@ -680,6 +708,7 @@ class PointCloudContactExtractor(TransformerMixin, CachedParamNamesMixin, BaseEs
             metadata ``"origin"`` ``(n, 3)`` and ``"axis"`` ``(n, 3)``.
         """
         check_is_fitted(self)
+        self._validate_params()  # sigma and cutoff are read here, not only at fit
         scenes = _check_scenes(X)
         masks = self._predict(scenes)
         sets, origins, axes = [], [], []

@@ -27,6 +27,7 @@ from sklearn.utils._param_validation import Interval, StrOptions, validate_param
 
 from ._contact_sets import check_contact_sets
 from ._estimator import CachedParamNamesMixin
+from ._geometry import _row_norms, _unit_rows
 
 __all__ = ["ContactFrameAligner", "interaction_frame"]
 
@@ -166,28 +167,6 @@ def _set_means(positions, offsets):
         stable = np.stack([np.bincount(rep, weights=w[:, k], minlength=n) for k in range(3)], 1)
         means[bad] = stable[bad]
     return means
-
-
-def _unit_rows(v):
-    """Rows of ``v`` scaled to unit length without overflow or underflow.
-
-    Returns the unit rows and a mask of the rows that have no direction (zero or non-finite);
-    those rows come back unchanged. Rows whose plain norm is finite and non-zero are divided
-    by it exactly as before; the others are first scaled by their largest component.
-    """
-    v = np.asarray(v, dtype=np.float64)
-    norms = np.linalg.norm(v, axis=1, keepdims=True)
-    finite = np.isfinite(v).all(axis=1)
-    peak = np.max(np.abs(np.where(finite[:, None], v, 0.0)), axis=1, keepdims=True)
-    none = ~finite | (peak[:, 0] == 0)
-    plain = np.isfinite(norms[:, 0]) & (norms[:, 0] > 0)
-    out = v / np.where(plain[:, None], norms, 1.0)
-    redo = ~plain & ~none
-    if np.any(redo):
-        scaled = v[redo] / peak[redo]
-        out[redo] = scaled / np.linalg.norm(scaled, axis=1, keepdims=True)
-    out[none] = v[none]
-    return out, none
 
 
 def _check_vector(value, name, *, unit=False):
@@ -573,7 +552,7 @@ class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator
         renorm = False
         for t in cols:
             u = X.points[:, t]
-            norms = np.linalg.norm(u, axis=1)
+            norms = _row_norms(u)
             off = ~(np.abs(norms - 1.0) <= _UNIT_TOL)
             if not np.any(off):
                 continue
@@ -776,7 +755,7 @@ class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator
             points = points.copy()
             for cols in normal_cols:
                 u = points[:, cols]
-                off = ~(np.abs(np.linalg.norm(u, axis=1) - 1.0) <= _UNIT_TOL)
+                off = ~(np.abs(_row_norms(u) - 1.0) <= _UNIT_TOL)
                 if np.any(off):
                     points[np.ix_(off, cols)] = _unit_rows(u[off])[0]
         out = points.copy()

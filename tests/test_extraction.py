@@ -1,5 +1,6 @@
 """Tests for skcontact.extraction: tactile and point-cloud contact extraction, normals."""
 
+import re
 import warnings
 
 import numpy as np
@@ -466,3 +467,71 @@ def test_no_warnings_for_unit_normals():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         proximity_features(scene.primary, scene.secondary)
+
+
+# ---------------------------------------------------------------------------- issue #20 item 6
+
+
+@pytest.mark.parametrize("length", [1e200, 1e-200, 3.0])
+def test_tactile_normals_of_any_scale_are_renormalised_not_zeroed(length):
+    taxels = np.array([[0.1, 0.2, 0.3, length, 0.0, 0.0, 20.0], [0, 0, 0, 0, 0, 1, 1.0]])
+    with pytest.warns(UserWarning, match=re.escape(f"length {length:.6g}; normals are renormal")):
+        out = TactileContactExtractor().fit_transform([taxels])
+    np.testing.assert_array_equal(out[0], [[0.1, 0.2, 0.3, 1.0, 0.0, 0.0]])
+    diagonal = taxels.copy()
+    diagonal[0, 3:6] = length
+    with pytest.warns(UserWarning, match="renormalised"):
+        out = TactileContactExtractor().fit_transform([diagonal])
+    np.testing.assert_allclose(out[0][0, 3:], np.full(3, 3**-0.5), rtol=1e-15)
+
+
+def test_tactile_empty_input_gives_an_empty_result():
+    ext = TactileContactExtractor().fit([])
+    assert ext.n_contact_features_ == 7 and not hasattr(ext, "n_features_in_")
+    for empty in ([], np.empty((0, 4, 7)), ContactSets.from_list([], n_features=7)):
+        out = ext.transform(empty)
+        assert len(out) == 0 and out.n_features == 6
+    with pytest.raises(ValueError, match="No taxel reading reaches"):
+        TactileContactExtractor(representation="force").fit([])
+
+
+def test_tactile_parameters_checked_at_fit_and_transform():
+    with pytest.raises(ValueError, match="'threshold' parameter of TactileContactExtractor"):
+        TactileContactExtractor(threshold=np.inf).fit([])
+    ext = TactileContactExtractor().fit([])
+    with pytest.raises(ValueError, match="'representation' parameter"):
+        ext.set_params(representation="pressure").transform([])
+
+
+def test_point_clouds_too_large_for_distances_raise_naming_the_scene():
+    top = np.array([[0.0, 0.0, 0.0, 0, 0, -1], [1e200, 0.0, 0.05, 0, 0, 1]])
+    table = np.array([[-1e200, 0.0, -0.001, 0, 0, 1], [0.0, 0.0, -0.001, 0, 0, 1]])
+    small = np.array([[0.0, 0.0, 0.0, 0, 0, -1], [0.0, 0.0, 0.05, 0, 0, 1]])
+    ok = (small, table[1:])
+    with pytest.raises(ValueError, match="Scene 1: the primary and secondary clouds span 2e"):
+        PointCloudContactExtractor().fit([ok, (top, table)], [np.array([1, 0])] * 2)
+    with pytest.raises(ValueError, match="Scene 0: .* overflow float64"):
+        proximity_features(top, table)
+    # 1e140 m apart still works and gives the features of far-away points: none.
+    far = top.copy()
+    far[1, 0] = 1e140
+    np.testing.assert_array_equal(proximity_features(far, table[1:])[1], [0.0, 0.0])
+
+
+def test_point_cloud_parameters_checked_whatever_the_size():
+    top = np.array([[0.0, 0.0, 0.0, 0, 0, -1], [0.0, 0.0, 0.05, 0, 0, 1]])
+    table = np.array([[0.0, 0.0, -0.001, 0, 0, 1]])
+    for params, name in [
+        ({"n_jobs": "x"}, "n_jobs"),
+        ({"n_jobs": 2.5}, "n_jobs"),
+        ({"sigma": np.inf}, "sigma"),
+        ({"cutoff": 0.0}, "cutoff"),
+        ({"classifier": "logistic"}, "classifier"),
+    ]:
+        with pytest.raises((ValueError, TypeError), match=f"'{name}' parameter"):
+            PointCloudContactExtractor(**params).fit([(top, table)], [np.array([1, 0])])
+    ext = PointCloudContactExtractor().fit([(top, table)], [np.array([1, 0])])
+    with pytest.raises(ValueError, match="'sigma' parameter"):
+        ext.set_params(sigma=-1.0).transform([(top, table)])
+    with pytest.raises(ValueError, match="'cutoff' parameter of proximity_features"):
+        proximity_features(top, table, cutoff=-1.0)
