@@ -419,7 +419,8 @@ def test_tactile_variant(tactile):
 
 
 def test_tactile_runs_through_the_extractor(tactile):
-    extraction = pytest.importorskip("skcontact.extraction")
+    from skcontact import extraction
+
     X, y = make_grasping(60, sensor="tactile", random_state=1, return_X_y=True)
     Xt = extraction.TactileContactExtractor(threshold=15).fit_transform(X)
     assert len(Xt) == 60 and Xt.n_features == 6
@@ -428,7 +429,8 @@ def test_tactile_runs_through_the_extractor(tactile):
 
 
 def test_object_frame_contacts_align_to_the_palm_frame(data):
-    frames = pytest.importorskip("skcontact.frames")
+    from skcontact import frames
+
     aligned = frames.ContactFrameAligner(frame="full").fit_transform(data.contacts_object)
     assert np.allclose(aligned.points, data.contacts.points, atol=1e-12)
     assert np.all((data.standoff >= 0) & (data.standoff <= 0.05))

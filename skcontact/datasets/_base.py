@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 from sklearn.utils import Bunch
+from sklearn.utils._param_validation import Interval, StrOptions
 
 from .._contact_sets import ContactSets
 
@@ -78,26 +79,34 @@ def clear_data_home(data_home=None):
     shutil.rmtree(Path(get_data_home(data_home)), ignore_errors=True)
 
 
-def _check_positive_int(value, name):
-    if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < 1:
-        raise ValueError(f"{name} must be a positive integer, got {value!r}.")
-    return int(value)
+# Parameter constraints shared by the generators (scikit-learn's validate_params): every
+# length, count and probability is checked at the call, with the parameter named.
+_POSITIVE_INT = Interval(numbers.Integral, 1, None, closed="left")
+_POSITIVE = Interval(numbers.Real, 0, None, closed="neither")  # finite and > 0
+_NON_NEGATIVE = Interval(numbers.Real, 0, None, closed="left")  # finite and >= 0
+_FRACTION = Interval(numbers.Real, 0, 1, closed="both")
+_BACKEND = StrOptions({"analytic", "mujoco"})
+
+#: The constraints of the parameters every point-cloud generator shares.
+_CLOUD_CONSTRAINTS = {
+    "random_state": ["random_state"],
+    "return_X_y": ["boolean"],
+    "return_scenes": ["boolean"],
+    "point_spacing": [_POSITIVE],
+    "noise": [_NON_NEGATIVE],
+    "normal_noise": [_NON_NEGATIVE],
+    "contact_threshold": [_POSITIVE],
+}
 
 
-def _check_positive_float(value, name, allow_zero=False):
-    if not isinstance(value, numbers.Real) or isinstance(value, bool) or not np.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value!r}.")
-    if value < 0 or (value == 0 and not allow_zero):
-        raise ValueError(
-            f"{name} must be {'non-negative' if allow_zero else 'positive'}, got {value!r}."
-        )
-    return float(value)
-
-
-def _check_backend(backend):
-    if backend not in ("analytic", "mujoco"):
-        raise ValueError(f"backend must be 'analytic' or 'mujoco', got {backend!r}.")
-    return backend
+def _check_non_negative_pair(pair, name):
+    """A pair of finite non-negative numbers (``thresholds``, ``size_range``) as floats."""
+    if len(pair) != 2:
+        raise ValueError(f"{name} must be a pair of numbers, got {pair!r}.")
+    for k, value in enumerate(pair):
+        if not _NON_NEGATIVE.is_satisfied_by(value) or isinstance(value, bool):
+            raise ValueError(f"{name}[{k}] must be a finite non-negative number, got {value!r}.")
+    return float(pair[0]), float(pair[1])
 
 
 def _detect_contacts(primary, secondary, threshold, max_normal_dot=DEFAULT_MAX_NORMAL_DOT):

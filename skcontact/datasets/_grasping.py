@@ -6,8 +6,15 @@ import numbers
 
 import numpy as np
 from sklearn.utils import Bunch, check_random_state
+from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
 from .._contact_sets import ContactSets
+from ._base import (
+    _FRACTION,
+    _NON_NEGATIVE,
+    _POSITIVE_INT,
+    _check_non_negative_pair,
+)
 from ._grasp_quality import grasp_quality
 from ._hand import (
     BARRETT_LIKE,
@@ -128,21 +135,6 @@ DESCR_ACCURACIES = {
 }
 
 
-def _check_positive_int(value, name):
-    if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < 1:
-        raise ValueError(f"{name} must be a positive integer, got {value!r}.")
-    return int(value)
-
-
-def _check_nonneg(value, name, upper=None):
-    if not isinstance(value, numbers.Real) or isinstance(value, bool) or not np.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value!r}.")
-    if value < 0 or (upper is not None and value > upper):
-        bound = f" and at most {upper}" if upper is not None else ""
-        raise ValueError(f"{name} must be non-negative{bound}, got {value!r}.")
-    return float(value)
-
-
 def _sample_objects(rng, n, object_types, size_range):
     codes = np.array([OBJECT_TYPES.index(t) for t in object_types])
     kinds = codes[rng.randint(len(codes), size=n)]
@@ -215,6 +207,25 @@ def _summary_features(sets):
     return out
 
 
+@validate_params(
+    {
+        "n_samples": [_POSITIVE_INT],
+        "sensor": [StrOptions({"contacts", "tactile"})],
+        "mu": [_NON_NEGATIVE],
+        "n_edges": [Interval(numbers.Integral, 3, None, closed="left")],
+        "thresholds": ["array-like"],
+        "object_types": ["array-like"],
+        "size_range": ["array-like"],
+        "approach": [StrOptions({"auto", "uniform", "top_side"})],
+        "approach_offset": [_NON_NEGATIVE, None],
+        "standoff_probability": [_FRACTION],
+        "max_standoff": [_NON_NEGATIVE],
+        "com_offset": [_FRACTION],
+        "random_state": ["random_state"],
+        "return_X_y": ["boolean"],
+    },
+    prefer_skip_nested_validation=True,
+)
 def make_grasping(
     n_samples=2000,
     *,
@@ -334,36 +345,24 @@ def make_grasping(
     >>> X.shape
     (5, 30, 7)
     """
-    n = _check_positive_int(n_samples, "n_samples")
-    if sensor not in ("contacts", "tactile"):
-        raise ValueError(f"sensor must be 'contacts' or 'tactile', got {sensor!r}.")
-    mu = _check_nonneg(mu, "mu")
-    n_edges = _check_positive_int(n_edges, "n_edges")
-    if n_edges < 3:
-        raise ValueError(f"n_edges must be at least 3, got {n_edges}.")
-    if len(thresholds) != 2:
-        raise ValueError("thresholds must be a pair (epsilon_min, volume_min).")
-    eps_thr = _check_nonneg(thresholds[0], "thresholds[0]")
-    vol_thr = _check_nonneg(thresholds[1], "thresholds[1]")
+    n = int(n_samples)
+    mu = float(mu)
+    n_edges = int(n_edges)
+    eps_thr, vol_thr = _check_non_negative_pair(thresholds, "thresholds")
     object_types = tuple(object_types)
     if not object_types or any(t not in OBJECT_TYPES for t in object_types):
         raise ValueError(f"object_types must be a non-empty subset of {OBJECT_TYPES}.")
-    if len(size_range) != 2:
-        raise ValueError("size_range must be a pair (low, high).")
-    lo = _check_nonneg(size_range[0], "size_range[0]")
-    hi = _check_nonneg(size_range[1], "size_range[1]")
+    lo, hi = _check_non_negative_pair(size_range, "size_range")
     if not 0 < lo <= hi:
         raise ValueError(f"size_range must satisfy 0 < low <= high, got {size_range!r}.")
     if approach == "auto":
         approach = "top_side" if sensor == "tactile" else "uniform"
-    if approach not in ("uniform", "top_side"):
-        raise ValueError(f"approach must be 'auto', 'uniform' or 'top_side', got {approach!r}.")
     if approach_offset is None:
         approach_offset = 0.025 if approach == "top_side" else 0.05
-    approach_offset = _check_nonneg(approach_offset, "approach_offset")
-    standoff_probability = _check_nonneg(standoff_probability, "standoff_probability", 1.0)
-    max_standoff = _check_nonneg(max_standoff, "max_standoff")
-    com_offset = _check_nonneg(com_offset, "com_offset", 1.0)
+    approach_offset = float(approach_offset)
+    standoff_probability = float(standoff_probability)
+    max_standoff = float(max_standoff)
+    com_offset = float(com_offset)
     rng = check_random_state(random_state)
     hand = REFLEX_LIKE if sensor == "tactile" else BARRETT_LIKE
 

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 from sklearn.utils import check_random_state
+from sklearn.utils._param_validation import validate_params
 
 from .._geometry import Block, Part, _rectangle, add_noise, box, cylinder
 from ._base import (
+    _CLOUD_CONSTRAINTS,
+    _POSITIVE_INT,
     DEFAULT_CONTACT_THRESHOLD,
-    _check_positive_float,
-    _check_positive_int,
     _detect_contacts,
     _finish,
 )
@@ -198,6 +199,13 @@ _GENERATORS = {
 }
 
 
+@validate_params(
+    {
+        "n_per_type": [_POSITIVE_INT],
+        **_CLOUD_CONSTRAINTS,
+    },
+    prefer_skip_nested_validation=True,
+)
 def make_interactions(
     n_per_type=5,
     *,
@@ -251,11 +259,11 @@ def make_interactions(
     >>> data.target.tolist(), str(data.target_names[2])
     ([0, 0, 1, 1, 2, 2, 3, 3, 4, 4], 'cutting')
     """
-    n_per_type = _check_positive_int(n_per_type, "n_per_type")
-    point_spacing = _check_positive_float(point_spacing, "point_spacing")
-    noise = _check_positive_float(noise, "noise", allow_zero=True)
-    normal_noise = _check_positive_float(normal_noise, "normal_noise", allow_zero=True)
-    contact_threshold = _check_positive_float(contact_threshold, "contact_threshold")
+    n_per_type = int(n_per_type)
+    point_spacing = float(point_spacing)
+    noise = float(noise)
+    normal_noise = float(normal_noise)
+    contact_threshold = float(contact_threshold)
     rng = check_random_state(random_state)
     contacts, origins, scenes, target = [], [], [], []
     for label, name in enumerate(INTERACTION_TYPES):

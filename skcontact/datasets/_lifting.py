@@ -5,13 +5,14 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linprog
 from sklearn.utils import check_random_state
+from sklearn.utils._param_validation import validate_params
 
 from .._geometry import add_noise, box, sample_capsule, sample_sphere
 from ._base import (
+    _BACKEND,
+    _CLOUD_CONSTRAINTS,
+    _POSITIVE_INT,
     DEFAULT_CONTACT_THRESHOLD,
-    _check_backend,
-    _check_positive_float,
-    _check_positive_int,
     _detect_contacts,
     _finish,
 )
@@ -336,6 +337,14 @@ def _hand_cloud(grasp, spacing):
     return np.concatenate(parts)
 
 
+@validate_params(
+    {
+        "n_samples": [_POSITIVE_INT],
+        "backend": [_BACKEND],
+        **_CLOUD_CONSTRAINTS,
+    },
+    prefer_skip_nested_validation=True,
+)
 def make_lifting(
     n_samples=60,
     *,
@@ -401,12 +410,11 @@ def make_lifting(
     >>> sorted(X.metadata)
     ['axis', 'object_origin', 'origin', 'rotation']
     """
-    n_samples = _check_positive_int(n_samples, "n_samples")
-    backend = _check_backend(backend)
-    point_spacing = _check_positive_float(point_spacing, "point_spacing")
-    noise = _check_positive_float(noise, "noise", allow_zero=True)
-    normal_noise = _check_positive_float(normal_noise, "normal_noise", allow_zero=True)
-    contact_threshold = _check_positive_float(contact_threshold, "contact_threshold")
+    n_samples = int(n_samples)
+    point_spacing = float(point_spacing)
+    noise = float(noise)
+    normal_noise = float(normal_noise)
+    contact_threshold = float(contact_threshold)
     if backend == "mujoco":
         import_mujoco()
     rng = check_random_state(random_state)

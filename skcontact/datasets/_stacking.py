@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 from sklearn.utils import check_random_state
+from sklearn.utils._param_validation import validate_params
 
 from .._geometry import (
     _polygon_centroid,
@@ -16,10 +17,11 @@ from .._geometry import (
     triangular_prism,
 )
 from ._base import (
+    _BACKEND,
+    _CLOUD_CONSTRAINTS,
+    _FRACTION,
+    _POSITIVE_INT,
     DEFAULT_CONTACT_THRESHOLD,
-    _check_backend,
-    _check_positive_float,
-    _check_positive_int,
     _detect_contacts,
     _finish,
 )
@@ -263,6 +265,15 @@ def _scene_clouds(scene, spacing, noise, normal_noise, threshold, rng):
     return primary, secondary, contacts
 
 
+@validate_params(
+    {
+        "n_samples": [_POSITIVE_INT],
+        "backend": [_BACKEND],
+        "gap_fraction": [_FRACTION],
+        **_CLOUD_CONSTRAINTS,
+    },
+    prefer_skip_nested_validation=True,
+)
 def make_stacking(
     n_samples=60,
     *,
@@ -333,15 +344,12 @@ def make_stacking(
     >>> len(data.contacts), data.contacts.n_features, sorted(data.contacts.metadata)
     (6, 6, ['axis', 'origin'])
     """
-    n_samples = _check_positive_int(n_samples, "n_samples")
-    backend = _check_backend(backend)
-    point_spacing = _check_positive_float(point_spacing, "point_spacing")
-    noise = _check_positive_float(noise, "noise", allow_zero=True)
-    normal_noise = _check_positive_float(normal_noise, "normal_noise", allow_zero=True)
-    contact_threshold = _check_positive_float(contact_threshold, "contact_threshold")
-    gap_fraction = _check_positive_float(gap_fraction, "gap_fraction", allow_zero=True)
-    if gap_fraction > 1:
-        raise ValueError(f"gap_fraction must be in [0, 1], got {gap_fraction}.")
+    n_samples = int(n_samples)
+    point_spacing = float(point_spacing)
+    noise = float(noise)
+    normal_noise = float(normal_noise)
+    contact_threshold = float(contact_threshold)
+    gap_fraction = float(gap_fraction)
     if backend == "mujoco":
         import_mujoco()
     rng = check_random_state(random_state)
