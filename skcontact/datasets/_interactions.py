@@ -4,16 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 from sklearn.utils import check_random_state
+from sklearn.utils._param_validation import validate_params
 
+from .._geometry import Block, Part, _rectangle, add_noise, box, cylinder
 from ._base import (
+    _CLOUD_CONSTRAINTS,
+    _POSITIVE_INT,
     DEFAULT_CONTACT_THRESHOLD,
-    _add_noise,
-    _check_positive_float,
-    _check_positive_int,
     _detect_contacts,
     _finish,
 )
-from ._geometry import Block, Part, _rectangle, box, cylinder
 
 __all__ = ["make_interactions"]
 
@@ -199,6 +199,13 @@ _GENERATORS = {
 }
 
 
+@validate_params(
+    {
+        "n_per_type": [_POSITIVE_INT],
+        **_CLOUD_CONSTRAINTS,
+    },
+    prefer_skip_nested_validation=True,
+)
 def make_interactions(
     n_per_type=5,
     *,
@@ -252,11 +259,11 @@ def make_interactions(
     >>> data.target.tolist(), str(data.target_names[2])
     ([0, 0, 1, 1, 2, 2, 3, 3, 4, 4], 'cutting')
     """
-    n_per_type = _check_positive_int(n_per_type, "n_per_type")
-    point_spacing = _check_positive_float(point_spacing, "point_spacing")
-    noise = _check_positive_float(noise, "noise", allow_zero=True)
-    normal_noise = _check_positive_float(normal_noise, "normal_noise", allow_zero=True)
-    contact_threshold = _check_positive_float(contact_threshold, "contact_threshold")
+    n_per_type = int(n_per_type)
+    point_spacing = float(point_spacing)
+    noise = float(noise)
+    normal_noise = float(normal_noise)
+    contact_threshold = float(contact_threshold)
     rng = check_random_state(random_state)
     contacts, origins, scenes, target = [], [], [], []
     for label, name in enumerate(INTERACTION_TYPES):
@@ -264,10 +271,8 @@ def make_interactions(
             primary, secondary = _GENERATORS[name](rng, point_spacing)
             yaw = rng.uniform(0, 2 * np.pi)
             shift = np.r_[rng.uniform(-0.2, 0.2, size=2), 0.0]
-            primary = _add_noise(_transform_cloud(primary, yaw, shift), noise, normal_noise, rng)
-            secondary = _add_noise(
-                _transform_cloud(secondary, yaw, shift), noise, normal_noise, rng
-            )
+            primary = add_noise(_transform_cloud(primary, yaw, shift), noise, normal_noise, rng)
+            secondary = add_noise(_transform_cloud(secondary, yaw, shift), noise, normal_noise, rng)
             contacts.append(_detect_contacts(primary, secondary, contact_threshold))
             origin = primary[:, :3].mean(axis=0)
             origins.append(origin)
