@@ -18,7 +18,7 @@ from sklearn.pipeline import Pipeline
 from sklearn.utils import get_tags
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
-import skcontact.linear_model as lm
+import skcontact.linear_model._newton as newton
 from skcontact.linear_model import KernelLogisticRegression
 
 # sklearn's reference fits: tightest tolerances
@@ -154,7 +154,7 @@ def test_newton_and_chord_directions_solve_the_newton_system(fit_intercept):
     theta = 0.3 * rng.normal(size=n)
     b = 0.4 if fit_intercept else 0.0
     f = K @ theta + b
-    a, k_a, b_new, factor = lm._newton_direction(
+    a, k_a, b_new, factor = newton._newton_direction(
         K, f, b, y, np.sqrt(s), C, fit_intercept, np.empty((n, n))
     )
     d = np.append(a - theta, b_new - b)
@@ -174,7 +174,7 @@ def test_newton_and_chord_directions_solve_the_newton_system(fit_intercept):
         H, g, d = H[:n, :n], g[:n], d[:n]
     np.testing.assert_allclose(H @ d, -g, rtol=1e-8, atol=1e-8 * np.abs(g).max())
     # with the factor of the current point, the chord step is the Newton step
-    d_theta, d_k_theta, d_b = lm._chord_direction(K, factor, f, y, s, C, theta)
+    d_theta, d_k_theta, d_b = newton._chord_direction(K, factor, f, y, s, C, theta)
     np.testing.assert_allclose(d_theta, a - theta, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(d_k_theta, K @ d_theta, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(d_b, b_new - b, rtol=1e-9, atol=1e-12)
@@ -188,7 +188,7 @@ def test_chord_steps_save_factorisations(monkeypatch):
     ref = KernelLogisticRegression(C=1.0, tol=1e-10).fit(K, y)
 
     calls = []
-    lapack = lm.lapack
+    lapack = newton.lapack
 
     class _CountingLapack:
         dpotrs = staticmethod(lapack.dpotrs)
@@ -198,12 +198,12 @@ def test_chord_steps_save_factorisations(monkeypatch):
             calls.append(1)
             return lapack.dpotrf(*args, **kwargs)
 
-    monkeypatch.setattr(lm, "lapack", _CountingLapack)
+    monkeypatch.setattr(newton, "lapack", _CountingLapack)
     clf = KernelLogisticRegression(C=1.0, tol=1e-10).fit(K, y)
     assert 0 < len(calls) < clf.n_iter_[0]
     np.testing.assert_array_equal(clf.dual_coef_, ref.dual_coef_)
     # and the result is the Newton-only optimum
-    monkeypatch.setattr(lm, "_CHORD_START", -1.0)
+    monkeypatch.setattr(newton, "_CHORD_START", -1.0)
     calls.clear()
     newton_only = KernelLogisticRegression(C=1.0, tol=1e-10).fit(K, y)
     assert len(calls) == newton_only.n_iter_[0]
@@ -462,11 +462,11 @@ def test_bad_inputs():
     with pytest.raises(ValueError, match="sample_weight.shape"):
         KernelLogisticRegression().fit(K, y, sample_weight=np.ones(9))
     for C in [0, -1.0, np.inf, "1"]:
-        with pytest.raises(ValueError, match="C must be"):
+        with pytest.raises(ValueError, match="'C' parameter"):
             KernelLogisticRegression(C=C).fit(K, y)
     with pytest.raises(ValueError, match="max_iter"):
         KernelLogisticRegression(max_iter=0).fit(K, y)
-    with pytest.raises(ValueError, match="not supported"):
+    with pytest.raises(ValueError, match="'kernel' parameter"):
         KernelLogisticRegression(kernel="gaussian").fit(X, y)
     with pytest.raises(ValueError, match="kernel_params"):
         KernelLogisticRegression(kernel_params={"gamma": 1.0}).fit(K, y)
@@ -519,7 +519,7 @@ def test_single_blas_thread_section_restores_setting_under_concurrency():
 
     from threadpoolctl import threadpool_info
 
-    from skcontact.linear_model import _ONE_BLAS_THREAD
+    from skcontact.linear_model._blas import _ONE_BLAS_THREAD
 
     def blas_threads():
         return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
@@ -540,3 +540,48 @@ def test_single_blas_thread_section_restores_setting_under_concurrency():
         t.join()
     assert all(all(n == 1 for n in counts) for counts in inside)
     assert blas_threads() == before
+
+
+def test_negative_class_weight_is_named_as_negative():
+    X, y = _binary_data(14, 10, 3)
+    K = rbf_kernel(X)
+    with pytest.raises(ValueError, match="negative weights are not allowed"):
+        KernelLogisticRegression(class_weight={0: -1}).fit(K, y)
+    with pytest.raises(ValueError, match=r"class_weight\[1\]"):
+        KernelLogisticRegression(class_weight={1: np.inf}).fit(K, y)
+    # a zero class weight still gets the "all zero" message
+    with pytest.raises(ValueError, match="all zero"):
+        KernelLogisticRegression(class_weight={0: 0.0}).fit(K, y)
+
+
+def test_overflowing_decision_values_raise():
+    X, y = _binary_data(14, 10, 3)
+    clf = KernelLogisticRegression(C=10.0).fit(rbf_kernel(X), y)
+    assert np.abs(clf.dual_coef_).max() > 0
+    K_test = np.full((3, 10), 1e308)
+    with pytest.raises(ValueError, match="sample 0 is not finite"):
+        clf.predict_proba(K_test)
+
+
+def test_non_finite_pairwise_kernel_values_raise():
+    X, y = _binary_data(14, 10, 3)
+    X = X * 1e200
+    with pytest.raises(ValueError, match="non-finite value for sample"):
+        KernelLogisticRegression(kernel="poly", kernel_params={"degree": 3}).fit(X, y)
+
+
+class _NaNKernel(_MeanRBF):
+    def transform(self, X):
+        K = super().transform(X)
+        K[1, 0] = np.nan
+        return K
+
+
+def test_kernel_object_non_finite_rows_raise():
+    X, y = _set_data(12)
+    with pytest.raises(ValueError, match="non-finite value for training sample 1"):
+        KernelLogisticRegression(kernel=_NaNKernel()).fit(X, y)
+    clf = KernelLogisticRegression(kernel=_MeanRBF()).fit(X, y)
+    clf.kernel_ = _NaNKernel().fit(X)
+    with pytest.raises(ValueError, match="non-finite value for sample 1"):
+        clf.predict(X)

@@ -1,0 +1,325 @@
+"""Newton / IRLS solver of binary kernel logistic regression in the dual, and its numba helpers.
+
+:func:`newton_binary` minimises ``C sum_i s_i log(1 + exp(-y_i f_i)) + theta^T K theta / 2``
+with ``f = K theta + b`` on a training Gram matrix ``K`` (see its Notes for the system solved).
+"""
+
+import numpy as np
+from numba import njit
+from scipy.linalg import lapack
+
+__all__ = ["newton_binary"]
+
+# |y f| beyond this is treated as this value when forming the Newton weights. The weights are
+# then ~1e-130 (instead of underflowing to 0 against a residual that overflows to inf); the
+# gradient is unaffected to machine precision.
+_MARGIN_CLIP = 600.0
+# Armijo sufficient-decrease constant and the longest backtracking sequence.
+_ARMIJO = 1e-4
+_MAX_HALVINGS = 40
+# Relative objective change treated as "flat" (rounding level) by the line search.
+_FLAT = 64 * np.finfo(float).eps
+# Chord (simplified-Newton) steps reuse the last factorisation once the last full Newton step
+# moved the decision values by at most _CHORD_START, and are kept while each contracts the
+# previous step by at least _CHORD_RATE.
+_CHORD_START = 0.5
+_CHORD_RATE = 0.25
+
+
+# --------------------------------------------------------------------------------------------
+# compiled helpers (the O(n) and O(n^2) element-wise work of one Newton step)
+# --------------------------------------------------------------------------------------------
+@njit(cache=True, nogil=True)
+def _newton_weights(f, y, sqrt_s, c):
+    """Square-root weights ``S`` and scaled working response ``C * t`` at decision values f.
+
+    With z = y f, W = s sigma(z) sigma(-z) = S**2 and t = S f + sqrt(s) y exp(-z / 2), so that
+    S * t = W f - s (p - y01) without ever dividing by S.
+    """
+    n = f.shape[0]
+    S = np.empty(n)
+    ct = np.empty(n)
+    for i in range(n):
+        z = y[i] * f[i]
+        if z > _MARGIN_CLIP:
+            z = _MARGIN_CLIP
+        elif z < -_MARGIN_CLIP:
+            z = -_MARGIN_CLIP
+        h = 0.5 * z
+        S[i] = sqrt_s[i] * 0.5 / np.cosh(h)
+        ct[i] = c * (S[i] * f[i] + sqrt_s[i] * y[i] * np.exp(-h))
+    return S, ct
+
+
+@njit(cache=True, nogil=True)
+def _fill_system(K, S, c, out):
+    """Lower triangle of ``B = I + c * diag(S) K diag(S)`` into the C-ordered ``out``."""
+    n = K.shape[0]
+    for i in range(n):
+        cs = c * S[i]
+        for j in range(i):
+            out[i, j] = cs * K[i, j] * S[j]
+        out[i, i] = 1.0 + cs * K[i, i] * S[i]
+
+
+@njit(cache=True, nogil=True)
+def _symmetrize(K):
+    """``(K + K.T) / 2`` (a new C-ordered array), ``max |K - K.T|`` and ``max |tril(K)|``.
+
+    The lower triangle is computed row by row; the mirror copy works on 64 x 64 tiles so that
+    the transposed writes stay in cache.
+    """
+    n = K.shape[0]
+    out = np.empty((n, n))
+    asym = 0.0
+    scale = 0.0
+    for i in range(n):
+        for j in range(i + 1):
+            a = K[i, j]
+            b = K[j, i]
+            asym = max(asym, abs(a - b))
+            scale = max(scale, abs(a))
+            out[i, j] = 0.5 * (a + b)
+    tile = 64
+    for i0 in range(0, n, tile):
+        for j0 in range(0, i0 + 1, tile):
+            for i in range(i0, min(i0 + tile, n)):
+                for j in range(j0, min(j0 + tile, i)):
+                    out[j, i] = out[i, j]
+    return out, asym, scale
+
+
+@njit(cache=True, nogil=True)
+def _objective(f, y, s, c, theta, k_theta):
+    """``c * sum_i s_i log(1 + exp(-y_i f_i)) + theta . K theta / 2``."""
+    loss = 0.0
+    pen = 0.0
+    for i in range(f.shape[0]):
+        m = -y[i] * f[i]
+        if m > 0:
+            loss += s[i] * (m + np.log1p(np.exp(-m)))
+        else:
+            loss += s[i] * np.log1p(np.exp(m))
+        pen += theta[i] * k_theta[i]
+    return c * loss + 0.5 * pen
+
+
+@njit(cache=True, nogil=True)
+def _residual(f, y, s, c, theta):
+    """Dual residual ``theta + c s (p - y01)`` and ``c sum_i s_i (p_i - y01_i)``."""
+    n = f.shape[0]
+    r = np.empty(n)
+    gamma = 0.0
+    for i in range(n):
+        z = y[i] * f[i]
+        if z >= 0:
+            e = np.exp(-z)
+            q = e / (1.0 + e)
+        else:
+            q = 1.0 / (1.0 + np.exp(z))
+        g = -c * s[i] * y[i] * q
+        r[i] = theta[i] + g
+        gamma += g
+    return r, gamma
+
+
+@njit(cache=True, nogil=True)
+def _slope(f, y, s, c, d_f, k_theta, d_theta):
+    """Directional derivative of the objective along (d_theta, d_b) (with d_f = K d_theta + d_b)."""
+    g = 0.0
+    pen = 0.0
+    for i in range(f.shape[0]):
+        z = y[i] * f[i]
+        # d loss / d f_i = -y_i sigma(-z_i)
+        if z >= 0:
+            e = np.exp(-z)
+            q = e / (1.0 + e)
+        else:
+            q = 1.0 / (1.0 + np.exp(z))
+        g -= s[i] * y[i] * q * d_f[i]
+        pen += k_theta[i] * d_theta[i]
+    return c * g + pen
+
+
+def _newton_direction(K, f, b, y, sqrt_s, C, fit_intercept, work):
+    """Full Newton step from decision values f (intercept b): the new iterate (a, K a, b').
+
+    Returns ``None`` if the Newton system is not positive definite, else
+    ``(a, K a, b', factor)`` where ``factor = (U, S, B^{-1} S, S . B^{-1} S)`` is kept for
+    chord steps (``None`` when no valid factor is available). See :func:`newton_binary`.
+    """
+    S, ct = _newton_weights(f, y, sqrt_s, C)
+    _fill_system(K, S, C, work)
+    # ``work.T`` is a Fortran-ordered view whose upper triangle is the lower triangle of work.
+    U, info = lapack.dpotrf(work.T, lower=0, clean=0, overwrite_a=1)
+    if info != 0:
+        return None
+    if fit_intercept:
+        rhs = np.empty((S.shape[0], 2), order="F")
+        rhs[:, 0] = ct
+        rhs[:, 1] = S
+        sol, _ = lapack.dpotrs(U, rhs, lower=0, overwrite_b=1)
+        x1 = sol[:, 0]
+        x2 = sol[:, 1]
+        denom = S @ x2
+        if denom > 0:
+            beta = (S @ x1) / denom
+            factor = (U, S, x2.copy(), denom)
+        else:  # all weights underflowed: keep the intercept
+            beta = C * b
+            factor = None
+        u = x1 - beta * x2
+        b_new = beta / C
+    else:
+        u, _ = lapack.dpotrs(U, ct, lower=0, overwrite_b=1)
+        b_new = 0.0
+        factor = (U, S, None, None)
+    a = S * u
+    return a, K @ a, b_new, factor
+
+
+def _chord_direction(K, factor, f, y, s, C, theta):
+    """Simplified-Newton step (d_theta, K d_theta, d_b) with a frozen factorisation.
+
+    With the factor of the current point this is exactly the Newton step.
+    """
+    U, S, x2, denom = factor
+    r, gamma = _residual(f, y, s, C, theta)
+    x1, _ = lapack.dpotrs(U, C * (S * (K @ r)), lower=0, overwrite_b=1)
+    if x2 is not None:
+        beta = (S @ x1 - gamma) / denom
+        u = x1 - beta * x2
+        d_b = beta / C
+    else:
+        u = x1
+        d_b = 0.0
+    d_theta = S * u - r
+    return d_theta, K @ d_theta, d_b
+
+
+def newton_binary(K, y, s, C, fit_intercept, tol, max_iter, work):
+    """Minimise ``C sum_i s_i log(1 + exp(-y_i f_i)) + theta^T K theta / 2`` with f = K theta + b.
+
+    Parameters
+    ----------
+    K : ndarray of shape (n, n)
+        Symmetric positive semi-definite training Gram matrix (C-contiguous float64).
+    y : ndarray of shape (n,)
+        Labels in {-1, +1} (float64).
+    s : ndarray of shape (n,)
+        Non-negative sample weights; both classes carry positive total weight.
+    C, fit_intercept, tol, max_iter
+        As in :class:`skcontact.linear_model.KernelLogisticRegression`.
+    work : ndarray of shape (n, n)
+        Scratch space for the Newton system (overwritten).
+
+    Returns
+    -------
+    theta, b, n_iter, status
+        ``status`` is ``"converged"``, ``"max_iter"``, ``"line_search"`` or ``"not_pd"``.
+
+    Notes
+    -----
+    Setting the gradient of the objective to zero and factoring out K (which is legitimate for
+    every K, singular or not, because it selects the representer solution
+    ``theta = -C s (p - y01)``), a Newton step for the new iterate (a, b') reads::
+
+        (I + C W K) a + C W 1 b' = W f - s (p - y01),     1^T a = 0 (with intercept),
+
+    with W = diag(s p (1 - p)). Writing a = S u with S = W^(1/2) gives the symmetric system::
+
+        [B    S1] [u   ]   [C t]
+        [1^T S 0] [C b'] = [ 0 ],   B = I + C S K S,
+
+    whose block B has all eigenvalues >= 1: one Cholesky factorisation per Newton step, no
+    jitter on K, and no K W K product. The intercept comes from a Schur complement (a second
+    right-hand side of the same factorisation). Steps are safeguarded by Armijo backtracking on
+    the exact objective, which is cheap because all quantities along the step are O(n) updates.
+
+    Close to the optimum the weights W hardly change, so the last factorisation is reused for
+    simplified-Newton ("chord") steps, each costing two matrix-vector products instead of a
+    factorisation. With the residual r = theta + C s (p - y01) and the frozen S, the step is
+    d_theta = -r + S u with::
+
+        [B    S1] [u      ]   [C S K r          ]
+        [1^T S 0] [C d_b  ] = [C 1^T s (p - y01)]
+
+    A chord step is kept only if it contracts the previous step by at least ``_CHORD_RATE`` and
+    decreases the objective; otherwise a fresh Newton step is taken.
+    """
+    n = K.shape[0]
+    sqrt_s = np.sqrt(s)
+    theta = np.zeros(n)
+    k_theta = np.zeros(n)
+    if fit_intercept:
+        w_pos = s[y > 0].sum()
+        w_neg = s[y < 0].sum()
+        b = float(np.log(w_pos / w_neg))
+    else:
+        b = 0.0
+    f = np.full(n, b)
+    obj = _objective(f, y, s, C, theta, k_theta)
+    status = "max_iter"
+    n_iter = 0
+    # factorisation available for chord steps: (U, S, B^{-1} S, denominator)
+    factor = None
+    prev_step = np.inf
+    while n_iter < max_iter:
+        if factor is not None and prev_step <= _CHORD_START:
+            d_theta, d_k_theta, d_b = _chord_direction(K, factor, f, y, s, C, theta)
+            d_f = d_k_theta + d_b
+            step = np.abs(d_f).max()
+            if step <= tol or step <= _CHORD_RATE * prev_step:
+                slope = _slope(f, y, s, C, d_f, k_theta, d_theta)
+                theta_t = theta + d_theta
+                k_theta_t = k_theta + d_k_theta
+                f_t = f + d_f
+                obj_t = _objective(f_t, y, s, C, theta_t, k_theta_t)
+                if step <= tol or (slope < 0 and obj_t <= obj + _ARMIJO * slope):
+                    n_iter += 1
+                    theta, k_theta, f, obj = theta_t, k_theta_t, f_t, obj_t
+                    b += d_b
+                    prev_step = step
+                    if step <= tol:
+                        status = "converged"
+                        break
+                    continue
+            # the chord step was not good enough: refactorise at the current point
+        n_iter += 1
+        newton = _newton_direction(K, f, b, y, sqrt_s, C, fit_intercept, work)
+        if newton is None:
+            status = "not_pd"
+            break
+        a, k_a, b_new, factor = newton
+        f_new = k_a + b_new
+        d_f = f_new - f
+        step = np.abs(d_f).max()
+        if step <= tol:
+            theta, k_theta, b, f = a, k_a, b_new, f_new
+            status = "converged"
+            break
+        d_theta = a - theta
+        d_k_theta = k_a - k_theta
+        slope = _slope(f, y, s, C, d_f, k_theta, d_theta)
+        if slope >= 0:
+            # Not a descent direction: the objective is flat to machine precision.
+            status = "converged"
+            break
+        t = 1.0
+        accepted = False
+        for _ in range(_MAX_HALVINGS):
+            f_t = f + t * d_f
+            theta_t = theta + t * d_theta
+            k_theta_t = k_theta + t * d_k_theta
+            obj_t = _objective(f_t, y, s, C, theta_t, k_theta_t)
+            if obj_t <= obj + _ARMIJO * t * slope or obj_t - obj <= _FLAT * abs(obj):
+                accepted = True
+                break
+            t *= 0.5
+        if not accepted:
+            status = "line_search"
+            break
+        theta, k_theta, f, obj = theta_t, k_theta_t, f_t, obj_t
+        b = b + t * (b_new - b)
+        prev_step = step if t == 1.0 else np.inf
+    return theta, b, n_iter, status
