@@ -11,17 +11,20 @@ kernel, the best one kept). :func:`clustering_score` is that score as a plain fu
 import itertools
 import math
 import numbers
+from typing import ClassVar
 
 import numpy as np
 import scipy.linalg
 from joblib import Parallel, delayed, effective_n_jobs
 from numba import njit
-from sklearn.base import BaseEstimator, ClusterMixin, clone
+from sklearn.base import BaseEstimator, ClusterMixin, _fit_context
 from sklearn.metrics.pairwise import PAIRWISE_KERNEL_FUNCTIONS, pairwise_kernels
 from sklearn.utils import check_random_state
+from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
 from sklearn.utils.validation import validate_data
 
-from ._estimator import CachedParamNamesMixin
+from ._estimator import CachedParamNamesMixin, is_kernel
+from ._kernel_input import fit_kernel_gram, inherit_input_tags, reject_bool_params
 
 __all__ = ["SpectralContactClustering", "clustering_score"]
 
@@ -187,16 +190,20 @@ def _canonical_relabel(labels, k, out):
 
 @njit(cache=True, nogil=True)
 def _kmeans_trials(E, kappas, seeds, n_init, max_iter, labels_out, inertia_out):
-    """Run ``n_init`` k-means restarts for every trial, keep the lowest inertia per trial."""
+    """Run ``n_init`` k-means restarts for every trial, keep the lowest inertia per trial.
+
+    The first restart is always stored, so that every trial's labels are written even when
+    no inertia is finite (the caller then refuses the embedding).
+    """
     n = E.shape[0]
     labels = np.empty(n, dtype=np.int64)
     for t in range(kappas.shape[0]):
         k = kappas[t]
         np.random.seed(seeds[t])
         best = np.inf
-        for _ in range(n_init):
+        for r in range(n_init):
             inertia = _kmeans_once(E, k, max_iter, labels)
-            if inertia < best:
+            if r == 0 or inertia < best:
                 best = inertia
                 _canonical_relabel(labels, k, labels_out[t])
         inertia_out[t] = best
@@ -205,8 +212,9 @@ def _kmeans_trials(E, kappas, seeds, n_init, max_iter, labels_out, inertia_out):
 def _run_kmeans_trials(E, kappas, seeds, n_init, n_jobs):
     """k-means on ``E[:, :kappa]`` for every trial, split over joblib threads."""
     n_trials = kappas.shape[0]
-    labels = np.empty((n_trials, E.shape[0]), dtype=np.int64)
-    inertia = np.empty(n_trials)
+    # Initialised (not np.empty): no trial can leave its row unwritten.
+    labels = np.zeros((n_trials, E.shape[0]), dtype=np.int64)
+    inertia = np.full(n_trials, np.inf)
     n_chunks = min(effective_n_jobs(n_jobs), n_trials)
     if n_chunks <= 1:
         _kmeans_trials(E, kappas, seeds, n_init, _MAX_ITER, labels, inertia)
@@ -378,8 +386,12 @@ def _random_walk_embedding(K, n_components):
     return 1.0 - mu, V
 
 
-def _is_kernel_object(kernel):
-    return hasattr(kernel, "fit_transform") and not isinstance(kernel, str)
+def _is_gram_transformer(kernel):
+    """A kernel object: :func:`is_kernel`, or (clustering needs only the training Gram) an
+    object with just ``fit_transform``."""
+    return is_kernel(kernel) or (
+        not isinstance(kernel, (str, type)) and callable(getattr(kernel, "fit_transform", None))
+    )
 
 
 class SpectralContactClustering(ClusterMixin, CachedParamNamesMixin, BaseEstimator):
@@ -532,6 +544,22 @@ class SpectralContactClustering(ClusterMixin, CachedParamNamesMixin, BaseEstimat
     array([0, 0, 1, 1])
     """
 
+    _parameter_constraints: ClassVar[dict] = {
+        "n_clusters": [StrOptions({"auto"}), Interval(numbers.Integral, 1, None, closed="left")],
+        "kernel": [
+            StrOptions({"precomputed"} | set(PAIRWISE_KERNEL_FUNCTIONS)),
+            callable,
+            HasMethods(["fit", "transform"]),
+            HasMethods(["fit_transform"]),
+        ],
+        "kernel_params": [dict, None],
+        "n_clusters_range": [tuple, list],
+        "n_trials": [Interval(numbers.Integral, 1, None, closed="left")],
+        "random_state": ["random_state"],
+        "n_init": [StrOptions({"auto"}), Interval(numbers.Integral, 1, None, closed="left")],
+        "n_jobs": [numbers.Integral, None],
+    }
+
     def __init__(
         self,
         n_clusters="auto",
@@ -557,96 +585,58 @@ class SpectralContactClustering(ClusterMixin, CachedParamNamesMixin, BaseEstimat
         tags = super().__sklearn_tags__()
         if isinstance(self.kernel, str) and self.kernel == "precomputed":
             tags.input_tags.pairwise = True
-        elif _is_kernel_object(self.kernel):
-            try:
-                kernel_input = self.kernel.__sklearn_tags__().input_tags
-            except AttributeError:
-                kernel_input = None
-            if kernel_input is not None:
-                tags.input_tags = kernel_input
-                tags.input_tags.pairwise = False
-        return tags
+        return inherit_input_tags(tags, self.kernel)
 
     # ----------------------------------------------------------------------------------
 
-    def _validate_params(self):
-        n_clusters = self.n_clusters
-        if isinstance(n_clusters, str):
-            if n_clusters != "auto":
-                raise ValueError(f"n_clusters must be 'auto' or an int >= 1, got {n_clusters!r}.")
-        elif not isinstance(n_clusters, numbers.Integral) or isinstance(n_clusters, bool):
-            raise TypeError(f"n_clusters must be 'auto' or an int >= 1, got {n_clusters!r}.")
-        elif n_clusters < 1:
-            raise ValueError(f"n_clusters must be 'auto' or an int >= 1, got {n_clusters}.")
-        auto = isinstance(n_clusters, str)
+    def _resolve_options(self):
+        """``(auto, n_init)`` after the checks the declared constraints cannot express."""
+        reject_bool_params(self, ("n_clusters", "n_trials", "n_init"))
+        auto = isinstance(self.n_clusters, str)
         if auto:
             rng = self.n_clusters_range
-            ok = (
-                isinstance(rng, (tuple, list))
-                and len(rng) == 2
-                and all(isinstance(v, numbers.Integral) and not isinstance(v, bool) for v in rng)
+            ok = len(rng) == 2 and all(
+                isinstance(v, numbers.Integral) and not isinstance(v, bool) for v in rng
             )
             if not ok or not 1 <= rng[0] <= rng[1]:
                 raise ValueError(
                     "n_clusters_range must be a pair of ints (low, high) with "
                     f"1 <= low <= high, got {rng!r}."
                 )
-            if (
-                not isinstance(self.n_trials, numbers.Integral)
-                or isinstance(self.n_trials, bool)
-                or self.n_trials < 1
-            ):
-                raise ValueError(f"n_trials must be an int >= 1, got {self.n_trials!r}.")
         n_init = self.n_init
         if isinstance(n_init, str):
-            if n_init != "auto":
-                raise ValueError(f"n_init must be 'auto' or an int >= 1, got {n_init!r}.")
             n_init = 1 if auto else 10
-        elif not isinstance(n_init, numbers.Integral) or isinstance(n_init, bool) or n_init < 1:
-            raise ValueError(f"n_init must be 'auto' or an int >= 1, got {n_init!r}.")
-        if self.kernel_params is not None and not isinstance(self.kernel_params, dict):
-            raise TypeError(f"kernel_params must be a dict or None, got {self.kernel_params!r}.")
         return auto, int(n_init)
 
     def _affinity(self, X):
         kernel = self.kernel
-        params = dict(self.kernel_params or {})
         if isinstance(kernel, str) and kernel == "precomputed":
             X = validate_data(self, X, dtype=np.float64, ensure_all_finite=False)
             return _check_affinity(X, "precomputed affinity matrix")
-        if _is_kernel_object(kernel):
-            self.kernel_ = clone(kernel, safe=False)
-            if params:
-                self.kernel_.set_params(**params)
-            K = self.kernel_.fit_transform(X)
-            try:
-                n_samples = len(X)
-            except TypeError:
-                n_samples = None
-            K = _check_affinity(K, f"Gram matrix returned by {type(kernel).__name__}")
-            if n_samples is not None and K.shape[0] != n_samples:
-                raise ValueError(
-                    f"{type(kernel).__name__}.fit_transform returned a {K.shape} matrix for "
-                    f"{n_samples} samples; a kernel transformer must return the square Gram "
-                    "matrix of its input."
-                )
-            return K
-        if isinstance(kernel, str):
-            if kernel not in PAIRWISE_KERNEL_FUNCTIONS:
-                raise ValueError(
-                    f"Unknown kernel {kernel!r}: use 'precomputed', a kernel transformer "
-                    "(e.g. skcontact.BhattacharyyaKernel()), a callable or one of "
-                    f"{sorted(PAIRWISE_KERNEL_FUNCTIONS)}."
-                )
-        elif not callable(kernel):
-            raise TypeError(
-                "kernel must be 'precomputed', a kernel name, a callable or an estimator "
-                f"with fit_transform, got {kernel!r}."
-            )
+        if _is_gram_transformer(kernel):
+            self.kernel_, K = fit_kernel_gram(kernel, X, params=self.kernel_params)
+            return _check_affinity(K, f"Gram matrix returned by {type(kernel).__name__}")
         X = validate_data(self, X, dtype=np.float64)
+        params = dict(self.kernel_params or {})
         K = pairwise_kernels(X, metric=kernel, filter_params=True, n_jobs=self.n_jobs, **params)
         return _check_affinity(K, f"affinity matrix computed with kernel={kernel!r}")
 
+    @staticmethod
+    def _check_inertia(inertia, E, K):
+        """Refuse an embedding whose k-means distances overflow (no valid clustering)."""
+        if np.isfinite(inertia).all():
+            return
+        degree = K.sum(axis=1)
+        positive = degree[degree > 0]
+        smallest = float(positive.min()) if positive.size else 0.0
+        raise ValueError(
+            "The spectral embedding cannot be clustered: its squared distances overflow "
+            f"(entries up to {float(np.abs(E).max()):.3g}) because the affinity row sums are "
+            f"as small as {smallest:.3g}. Rescale the affinity matrix (e.g. divide it by its "
+            "largest entry) or use a kernel with larger values."
+        )
+
+    @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
         """Cluster the samples of ``X``.
 
@@ -665,7 +655,7 @@ class SpectralContactClustering(ClusterMixin, CachedParamNamesMixin, BaseEstimat
         self : SpectralContactClustering
             Fitted estimator.
         """
-        auto, n_init = self._validate_params()
+        auto, n_init = self._resolve_options()
         K = self._affinity(X)
         n = K.shape[0]
         rng = check_random_state(self.random_state)
@@ -687,7 +677,8 @@ class SpectralContactClustering(ClusterMixin, CachedParamNamesMixin, BaseEstimat
         seeds = rng.randint(np.iinfo(np.int32).max, size=kappas.shape[0]).astype(np.int64)
 
         eigenvalues, E = _random_walk_embedding(K, int(kappas.max()))
-        labels, _ = _run_kmeans_trials(E, kappas, seeds, n_init, self.n_jobs)
+        labels, inertia = _run_kmeans_trials(E, kappas, seeds, n_init, self.n_jobs)
+        self._check_inertia(inertia, E, K)
 
         # Identical partitions (frequent across trials) are scored once.
         unique, inverse = np.unique(labels, axis=0, return_inverse=True)

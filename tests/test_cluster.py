@@ -408,7 +408,7 @@ def test_bad_precomputed_shapes_and_tolerances():
         ({"n_trials": 0}, "n_trials"),
         ({"n_init": 0}, "n_init"),
         ({"n_init": "best"}, "n_init"),
-        ({"kernel": "no-such-kernel"}, "Unknown kernel"),
+        ({"kernel": "no-such-kernel"}, "'kernel' parameter"),
     ],
 )
 def test_bad_parameters(params, match):
@@ -421,7 +421,7 @@ def test_bad_parameter_types():
     K = np.eye(3)
     with pytest.raises(TypeError, match="n_clusters"):
         SpectralContactClustering(2.5).fit(K)
-    with pytest.raises(TypeError, match="kernel must be"):
+    with pytest.raises(TypeError, match="'kernel' parameter"):
         SpectralContactClustering(2, kernel=3).fit(K)
     with pytest.raises(TypeError, match="kernel_params"):
         SpectralContactClustering(2, kernel="rbf", kernel_params=[1]).fit(K)
@@ -584,3 +584,28 @@ def test_labels_contiguous_first_appearance():
     model = SpectralContactClustering(n_trials=50, random_state=0).fit(K)
     first_index = np.unique(model.labels_, return_index=True)[1]
     assert_array_equal(model.labels_[np.sort(first_index)], np.arange(model.n_clusters_))
+
+
+def test_subnormal_affinity_gives_clear_error_not_uninitialised_labels():
+    # Row sums of 1.2e-319 make every k-means distance overflow; the labels used to come
+    # from uninitialised memory (values like 6984618091552903975).
+    K = np.full((12, 12), 1e-320)
+    for params in ({}, {"n_clusters": 3}):
+        with pytest.raises(ValueError, match="Rescale the affinity matrix"):
+            SpectralContactClustering(n_trials=20, random_state=0, **params).fit(K)
+    # the same affinity, rescaled, is a valid single-block clustering
+    labels = SpectralContactClustering(2, random_state=0).fit_predict(K / K.max())
+    assert labels.shape == (12,) and set(labels.tolist()) <= {0, 1}
+
+
+def test_kmeans_trials_write_labels_even_without_finite_inertia():
+    from skcontact.cluster import _run_kmeans_trials
+
+    # one cluster centred at 0 of points at +-1e200: every squared distance overflows
+    E = np.full((6, 2), 1e200)
+    E[::2] *= -1.0
+    kappas = np.array([1, 1, 1], dtype=np.int64)
+    seeds = np.arange(3, dtype=np.int64)
+    labels, inertia = _run_kmeans_trials(E, kappas, seeds, 3, None)
+    assert not np.isfinite(inertia).any()
+    np.testing.assert_array_equal(labels, np.zeros((3, 6), dtype=np.int64))
