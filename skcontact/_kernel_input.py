@@ -92,7 +92,7 @@ def fit_kernel_gram(kernel, X, *, params=None):
     return fitted, K
 
 
-def kernel_rows(fitted, X, n_train):
+def kernel_rows(fitted, X, n_train, *, first_sample=0):
     """The Gram rows ``K(X, X_train)`` of a fitted kernel transformer, checked.
 
     Parameters
@@ -103,6 +103,8 @@ def kernel_rows(fitted, X, n_train):
         New samples, passed to ``fitted.transform`` unchanged.
     n_train : int
         Number of training samples (columns expected).
+    first_sample : int, default=0
+        Index of ``X[0]`` in the caller's input (for the error message of a row block).
 
     Returns
     -------
@@ -124,8 +126,8 @@ def kernel_rows(fitted, X, n_train):
     if not np.isfinite(K).all():
         i, j = _first_non_finite(K)
         raise ValueError(
-            f"The kernel object {name} returned a non-finite value for sample {i}: "
-            f"K[{i}, {j}] = {K[i, j]}. Check the input scale."
+            f"The kernel object {name} returned a non-finite value for sample "
+            f"{first_sample + i}: K[{i}, {j}] = {K[i, j]}. Check the input scale."
         )
     return K
 

@@ -11,15 +11,23 @@ from __future__ import annotations
 
 import numbers
 import warnings
+from typing import ClassVar
 
 import numpy as np
 from scipy import linalg
-from sklearn.base import BaseEstimator, ClassNamePrefixFeaturesOutMixin, TransformerMixin, clone
+from sklearn.base import (
+    BaseEstimator,
+    ClassNamePrefixFeaturesOutMixin,
+    TransformerMixin,
+    _fit_context,
+)
 from sklearn.utils import check_random_state
+from sklearn.utils._param_validation import HasMethods, Interval
 from sklearn.utils.validation import check_is_fitted
 
 from ._contact_sets import ContactSets, check_contact_sets
 from ._estimator import CachedParamNamesMixin
+from ._kernel_input import fit_kernel_gram, kernel_rows, reject_bool_params
 from .kernels._base import contact_input_tags
 from .kernels._bhattacharyya import BhattacharyyaKernel
 from .kernels._blocks import rows_per_block
@@ -107,11 +115,18 @@ class ContactNystroem(
     1.0
     """
 
+    _parameter_constraints: ClassVar[dict] = {
+        "kernel": [HasMethods(["fit", "transform"])],
+        "n_components": [Interval(numbers.Integral, 1, None, closed="left")],
+        "random_state": ["random_state"],
+    }
+
     def __init__(self, kernel=BhattacharyyaKernel(), n_components=100, random_state=None):  # noqa: B008
         self.kernel = kernel
         self.n_components = n_components
         self.random_state = random_state
 
+    @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
         """Draw the landmarks and compute ``K_mm^(-1/2)``.
 
@@ -127,15 +142,9 @@ class ContactNystroem(
         self : object
             The fitted transformer.
         """
+        reject_bool_params(self, ("n_components",))
         X = check_contact_sets(X, ensure_non_empty=True)
-        m = self.n_components
-        if isinstance(m, bool) or not isinstance(m, numbers.Integral) or m < 1:
-            raise ValueError(f"n_components must be a positive integer, got {m!r}.")
-        if not (callable(getattr(self.kernel, "fit", None)) and hasattr(self.kernel, "transform")):
-            raise TypeError(
-                "kernel must be a contact-set kernel transformer with fit and transform, got "
-                f"{type(self.kernel).__name__}."
-            )
+        m = int(self.n_components)
         n = len(X)
         if m > n:
             warnings.warn(
@@ -151,8 +160,7 @@ class ContactNystroem(
         # A detached copy: the kernel must not slice cached Gram matrices of the training
         # dataset (which would cost O(n^2)), and pickles hold the landmarks only.
         landmarks = ContactSets(chosen.points, chosen.offsets, metadata=dict(chosen.metadata))
-        kernel = clone(self.kernel)
-        K_mm = np.asarray(kernel.fit_transform(landmarks), dtype=np.float64)
+        kernel, K_mm = fit_kernel_gram(self.kernel, landmarks)
         K_mm = 0.5 * (K_mm + K_mm.T)
         w, V = linalg.eigh(K_mm)
         cutoff = m * np.finfo(np.float64).eps * max(float(w.max()), 0.0)
@@ -194,7 +202,7 @@ class ContactNystroem(
         block = rows_per_block(24 * m, n)
         for r0 in range(0, n, block):
             r1 = min(r0 + block, n)
-            K = np.asarray(self.kernel_.transform(X.take(np.arange(r0, r1))), dtype=np.float64)
+            K = kernel_rows(self.kernel_, X.take(np.arange(r0, r1)), m, first_sample=r0)
             np.matmul(K, self.normalization_, out=out[r0:r1])
         return out
 

@@ -5,7 +5,8 @@ import pickle
 
 import numpy as np
 import pytest
-from sklearn.base import clone
+from sklearn import config_context
+from sklearn.base import BaseEstimator, clone
 from sklearn.linear_model import LogisticRegression
 from sklearn.model_selection import GridSearchCV
 from sklearn.pipeline import make_pipeline
@@ -152,3 +153,28 @@ def test_feature_names_pickle_and_empty_sets():
     restored = pickle.loads(pickle.dumps(ny))
     np.testing.assert_array_equal(restored.transform(X), F)
     assert not ny.components_.is_view
+
+
+class _NaNAfterFit(BaseEstimator):
+    """Kernel whose test rows are NaN for the sample with a huge first coordinate."""
+
+    def fit(self, X, y=None):
+        self.n_ = len(X)
+        return self
+
+    def transform(self, X):
+        K = np.ones((len(X), self.n_))
+        K[[x[0, 0] > 1e6 for x in X]] = np.nan
+        return K
+
+
+def test_non_finite_kernel_rows_name_the_sample():
+    X, _ = _sets(6)
+    ny = ContactNystroem(_NaNAfterFit(), n_components=3, random_state=0).fit(X)
+    bad = [x.copy() for x in _sets(5)[0]]
+    bad[4][0, 0] = 1e9
+    with pytest.raises(ValueError, match="non-finite value for sample 4"):
+        ny.transform(bad)
+    with config_context(working_memory=0.0001):  # row blocks: the global index is named
+        with pytest.raises(ValueError, match="non-finite value for sample 4"):
+            ny.transform(bad)
