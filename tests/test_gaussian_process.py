@@ -269,3 +269,57 @@ def test_count_gp_kernel_gradient_and_transformer_conversion():
     clf.fit(Xs, y)
     assert clf.log_marginal_likelihood_value_ > clf.initial_log_marginal_likelihood_
     assert type(clf.estimator_.kernel_).__name__ == "ProductKernel"
+
+
+def test_kernel_values_use_the_public_pairwise_method_when_present():
+    from skcontact.gaussian_process._input import to_contact_sets
+    from skcontact.gaussian_process._kernels import _kernel_values
+
+    X = to_contact_sets(_sets(3))
+    Y = to_contact_sets(_sets(4, n=5))
+    sentinel = np.full((len(X), len(Y)), 0.25)
+
+    class _WithPairwise(BhattacharyyaKernel):
+        def pairwise(self, A, B=None):
+            assert A is X and B is Y
+            return sentinel
+
+    assert _kernel_values(_WithPairwise(), X, Y) is sentinel
+    # without it, the values are the transformer's, bit for bit
+    kernel = BhattacharyyaKernel(sigma_p=0.05, sigma_n=0.3, cache=False)
+    expected = kernel.fit(Y).transform(X)
+    np.testing.assert_array_equal(
+        _kernel_values(BhattacharyyaKernel(sigma_p=0.05, sigma_n=0.3, cache=False), X, Y), expected
+    )
+
+
+@pytest.mark.parametrize(
+    "params, name",
+    [
+        ({"C": 0.0}, "'C' parameter"),
+        ({"C": np.inf}, "'C' parameter"),
+        ({"max_iter": 0}, "'max_iter' parameter"),
+        ({"n_restarts": -1}, "'n_restarts' parameter"),
+        ({"kernel": "rbf"}, "'kernel' parameter"),
+        ({"class_weight": "even"}, "'class_weight' parameter"),
+        ({"C_bounds": (1.0, 0.1)}, "C_bounds must be a pair"),
+    ],
+)
+def test_learned_klr_parameters_checked_at_fit(params, name):
+    X = _sets(5, n=6)
+    y = np.array([0, 1] * 3)
+    with pytest.raises(ValueError, match=name):
+        LearnedKernelLogisticRegression(**params).fit(X, y)
+
+
+def test_tune_and_transformer_parameters_checked():
+    X = _sets(6, n=6)
+    y = np.array([0, 1] * 3)
+    with pytest.raises(TypeError, match="'kernel' parameter"):
+        tune_kernel_hyperparameters("rbf", X, y)
+    with pytest.raises(ValueError, match="'C' parameter"):
+        tune_kernel_hyperparameters(BhattacharyyaGPKernel(), X, y, C=-1.0)
+    with pytest.raises(ValueError, match="C_bounds must be a pair"):
+        tune_kernel_hyperparameters(BhattacharyyaGPKernel(), X, y, C_bounds=(0.0, 1.0))
+    with pytest.raises(TypeError, match="'kernel' parameter"):
+        GPKernelTransformer(BhattacharyyaKernel()).fit(X)
