@@ -238,7 +238,7 @@ def _run_kmeans_trials(E, kappas, seeds, n_init, n_jobs):
 # --------------------------------------------------------------------------------------
 
 
-def _score_partitions(K, partitions):
+def _score_partitions_unchecked(K, partitions):
     """Scores of the rows of ``partitions`` (canonical labels 0..c-1) against ``K``.
 
     score = sum(1 - K) + sum over same-cluster pairs of (2 k_ij - 1)
@@ -271,6 +271,12 @@ def _score_partitions(K, partitions):
         scores[start:stop] = base + 2.0 * within - size_term
         start = stop
     return scores
+
+
+def _score_partitions(K, partitions):
+    """:func:`_score_partitions_unchecked` without overflow warnings (callers check the scores)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _score_partitions_unchecked(K, partitions)
 
 
 def clustering_score(affinity, labels):
@@ -312,7 +318,7 @@ def clustering_score(affinity, labels):
             f"got {labels.shape}."
         )
     codes = np.unique(labels, return_inverse=True)[1].reshape(1, -1)
-    return float(_score_partitions(K, codes)[0])
+    return float(_check_scores(_score_partitions(K, codes), K)[0])
 
 
 # --------------------------------------------------------------------------------------
@@ -351,9 +357,40 @@ def _check_affinity(K, what):
             f"The {what} is not symmetric: for sample {i}, K[{i}, {j}] = {K[i, j]:.6g} "
             f"but K[{j}, {i}] = {K[j, i]:.6g}."
         )
-    K += K.T
+    with np.errstate(over="ignore"):
+        K += K.T
+    if not np.isfinite(K).all():
+        raise ValueError(
+            f"The {what} has entries up to {scale:.3g}, which overflow when it is symmetrised; "
+            "rescale it, e.g. divide it by its largest entry."
+        )
     K *= 0.5
     return K
+
+
+def _check_degrees(K):
+    """Refuse an affinity whose row sums (degrees) overflow."""
+    with np.errstate(over="ignore"):
+        degree = K.sum(axis=1)
+    bad = ~np.isfinite(degree)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ValueError(
+            f"The affinity row sum of sample {i} overflows (entries up to "
+            f"{float(K[i].max()):.3g}); rescale the affinity matrix, e.g. divide it by its "
+            "largest entry."
+        )
+
+
+def _check_scores(scores, K):
+    """Refuse clustering scores that overflow (affinities far outside [0, 1])."""
+    if not np.isfinite(scores).all():
+        raise ValueError(
+            "The clustering score overflows: the affinities reach "
+            f"{float(np.abs(K).max()):.3g}, but the score is meant for affinities in [0, 1]; "
+            "rescale the affinity matrix, e.g. divide it by its largest entry."
+        )
+    return scores
 
 
 def _random_walk_embedding(K, n_components):
@@ -657,6 +694,7 @@ class SpectralContactClustering(ClusterMixin, CachedParamNamesMixin, BaseEstimat
         """
         auto, n_init = self._resolve_options()
         K = self._affinity(X)
+        _check_degrees(K)
         n = K.shape[0]
         rng = check_random_state(self.random_state)
         if auto:
@@ -682,7 +720,7 @@ class SpectralContactClustering(ClusterMixin, CachedParamNamesMixin, BaseEstimat
 
         # Identical partitions (frequent across trials) are scored once.
         unique, inverse = np.unique(labels, axis=0, return_inverse=True)
-        scores = _score_partitions(K, unique)[inverse.reshape(-1)]
+        scores = _check_scores(_score_partitions(K, unique), K)[inverse.reshape(-1)]
 
         best = int(np.argmax(scores))
         self.affinity_matrix_ = K

@@ -609,3 +609,18 @@ def test_kmeans_trials_write_labels_even_without_finite_inertia():
     labels, inertia = _run_kmeans_trials(E, kappas, seeds, 3, None)
     assert not np.isfinite(inertia).any()
     np.testing.assert_array_equal(labels, np.zeros((3, 6), dtype=np.int64))
+
+
+def test_overflowing_affinities_raise_clearly():
+    with pytest.raises(ValueError, match="overflow when it is symmetrised"):
+        SpectralContactClustering(2, random_state=0).fit(np.full((6, 6), 1e308))
+    with pytest.raises(ValueError, match="row sum of sample 0 overflows"):
+        SpectralContactClustering(2, random_state=0).fit(np.full((6, 6), 5e307))
+    K = np.full((6, 6), 1e300)
+    with pytest.raises(ValueError, match="clustering score overflows"):
+        SpectralContactClustering(n_trials=5, random_state=0).fit(K * 1e8 / 6)
+    with pytest.raises(ValueError, match="clustering score overflows"):
+        clustering_score(np.full((3, 3), 4e307), [0, 0, 1])
+    # large but representable affinities still cluster, with a finite score
+    model = SpectralContactClustering(n_trials=5, random_state=0).fit(K)
+    assert np.isfinite(model.score_)
