@@ -74,3 +74,45 @@ def test_cached_parameter_names_are_per_class():
     # The returned list is a copy: changing it does not change later answers.
     BhattacharyyaKernel._get_param_names().append("bogus")
     assert "bogus" not in BhattacharyyaKernel().get_params()
+
+
+def _learner_cases():
+    import numpy as np
+
+    from skcontact.cluster import SpectralContactClustering
+    from skcontact.gaussian_process import (
+        BhattacharyyaGPKernel,
+        GPKernelTransformer,
+        LearnedKernelLogisticRegression,
+    )
+    from skcontact.kernel_approximation import ContactNystroem
+    from skcontact.linear_model import KernelLogisticRegression
+
+    rng = np.random.default_rng(0)
+    sets = [rng.normal(size=(3, 3)) for _ in range(4)]
+    y = np.array([0, 1, 0, 1])
+    gram = np.eye(4)
+    return [
+        (KernelLogisticRegression(), (gram, y)),
+        (SpectralContactClustering(2), (gram,)),
+        (ContactNystroem(n_components=2), (sets,)),
+        (GPKernelTransformer(BhattacharyyaGPKernel()), (sets,)),
+        (LearnedKernelLogisticRegression(), (sets, y)),
+    ]
+
+
+@pytest.mark.parametrize(
+    "estimator, args", _learner_cases(), ids=[type(e).__name__ for e, _ in _learner_cases()]
+)
+def test_learners_declare_and_enforce_parameter_constraints(estimator, args):
+    from sklearn.utils._param_validation import InvalidParameterError
+
+    cls = type(estimator)
+    # every constructor parameter is declared (scikit-learn's convention, checked at fit)
+    assert set(cls._parameter_constraints) == set(cls._get_param_names())
+    # ... and enforced on the smallest input: a value no constraint allows is rejected,
+    # naming the parameter, before any data-dependent work
+    for name in cls._get_param_names():
+        broken = estimator.__class__(**{**estimator.get_params(deep=False), name: object()})
+        with pytest.raises(InvalidParameterError, match=repr(name)):
+            broken.fit(*args)
