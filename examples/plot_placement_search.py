@@ -17,16 +17,12 @@ import numpy as np
 from sklearn.pipeline import make_pipeline
 
 from skcontact.datasets import make_stacking
+from skcontact.experiments.towers import build_towers, toy_blocks
 from skcontact.frames import ContactFrameAligner
 from skcontact.kernels import BhattacharyyaKernel
 from skcontact.linear_model import KernelLogisticRegression
-from skcontact.placement import (
-    PlacementSearch,
-    build_towers,
-    plot_towers,
-    top_surface_cloud,
-    toy_blocks,
-)
+from skcontact.placement import PlacementSearch, top_surface_cloud
+from skcontact.plotting import plot_towers
 
 data = make_stacking(n_samples=60, random_state=0)
 X = ContactFrameAligner(frame="axis", origin="metadata", axis="metadata").fit_transform(

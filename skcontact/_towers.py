@@ -1,7 +1,7 @@
 """Block towers: partial top-view clouds, dropping blocks, and the statics of whole towers.
 
-The geometry is that of :mod:`skcontact.datasets._geometry`: every block is a union of vertical
-convex prisms (:class:`~skcontact.datasets._geometry.Part`), so a block lowered straight down
+The geometry is that of ``skcontact._geometry``: every block is a union of vertical
+convex prisms (its ``Part``), so a block lowered straight down
 comes to rest on horizontal faces, and every contact between two blocks is a horizontal convex
 polygon (the intersection of a bottom face and a top face at the same height).
 
@@ -24,7 +24,7 @@ import numbers
 import numpy as np
 from sklearn.utils import check_random_state
 
-from .datasets._geometry import Block, clip_convex_polygons, polygon_area
+from ._geometry import Block, clip_convex_polygons, polygon_area
 
 __all__ = [
     "contact_polygons",
@@ -93,8 +93,7 @@ def top_surface_cloud(blocks, *, spacing=0.005, noise=0.001, normal_noise=0.05, 
 
     Examples
     --------
-    >>> from skcontact.datasets._geometry import box
-    >>> from skcontact.placement import top_surface_cloud
+    >>> from skcontact.placement import box, top_surface_cloud
     >>> cloud = top_surface_cloud([box(0.04, 0.04, 0.02)], noise=0.0, random_state=0)
     >>> cloud.shape, bool((cloud[:, 2] == 0.02).all())
     ((64, 6), True)
@@ -157,7 +156,7 @@ def drop_block(block, supports):
 
     Examples
     --------
-    >>> from skcontact.datasets._geometry import box
+    >>> from skcontact.placement import box
     >>> from skcontact._towers import drop_block
     >>> base = box(0.04, 0.04, 0.03)
     >>> top = box(0.02, 0.02, 0.01).transformed(0.0, (0.01, 0.0, 0.5))
@@ -311,8 +310,7 @@ def tower_is_stable(blocks, fixed=(), *, margin=0.0, return_details=False):
 
     Examples
     --------
-    >>> from skcontact.datasets._geometry import box
-    >>> from skcontact._towers import tower_is_stable
+    >>> from skcontact.placement import box, tower_is_stable
     >>> board = box(0.2, 0.2, 0.01).transformed(0.0, (0.0, 0.0, -0.01))
     >>> a = box(0.04, 0.04, 0.03)
     >>> tower_is_stable([a, box(0.04, 0.04, 0.02).transformed(0.0, (0.015, 0, 0.03))], [board])

@@ -11,51 +11,49 @@ Bhattacharyya kernel) rates them; the robot takes the most probable one.
 - :class:`PlacementSearch` runs the search and returns a :class:`PlacementResult`.
 - :func:`top_surface_cloud` renders the partial, noisy scene cloud a depth camera looking down
   sees (top faces only).
-- :func:`build_towers` is the paper's tower demonstration on simulated blocks: predefined block
-  sequences, each placement chosen by a :class:`PlacementSearch`, each tower checked for static
-  equilibrium after every placement (:func:`tower_is_stable`).
+- :func:`tower_is_stable` checks a tower of blocks for static equilibrium.
+- The block shapes (:class:`Block`, :func:`box`, :func:`cylinder`, :func:`arch`,
+  :func:`l_block`, :func:`triangular_prism`) build block models and scenes.
+
+The paper's tower demonstration (predefined block sequences, each placement chosen by a
+:class:`PlacementSearch`) is :func:`skcontact.experiments.towers.build_towers`; its figure is
+:func:`skcontact.plotting.plot_towers`.
 """
 
 from __future__ import annotations
 
-import numbers
 from dataclasses import dataclass, field
+from numbers import Integral, Real
+from typing import ClassVar
 
 import numpy as np
 from scipy.spatial import cKDTree
-from sklearn.base import BaseEstimator, clone
-from sklearn.utils import check_random_state
+from sklearn.base import BaseEstimator, _fit_context, clone
+from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
 
 from ._contact_sets import ContactSets
 from ._estimator import CachedParamNamesMixin
-from ._progress import make_progress
-from ._towers import drop_block, top_surface_cloud, tower_is_stable
-from .datasets._geometry import Block, arch, box, cylinder, l_block, triangular_prism
-from .extraction import Scene, _cloud
+from ._geometry import Block, arch, box, check_cloud, cylinder, l_block, triangular_prism
+from ._towers import top_surface_cloud, tower_is_stable
+from .extraction import Scene
+from .frames import ContactFrameAligner
 
 __all__ = [
-    "TOWER_SEQUENCES",
+    "Block",
     "PlacementResult",
     "PlacementSearch",
-    "TowerResult",
-    "build_towers",
-    "plot_towers",
+    "arch",
+    "box",
+    "cylinder",
+    "l_block",
     "top_surface_cloud",
     "tower_is_stable",
-    "toy_blocks",
+    "triangular_prism",
 ]
 
 _GRAVITY = np.array([0.0, 0.0, -1.0])
-
-
-def _check_real(value, name, *, positive=True, allow_zero=False):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value!r}.")
-    if (value < 0) or (value == 0 and not allow_zero and positive):
-        raise ValueError(
-            f"{name} must be {'non-negative' if allow_zero else 'positive'}, got {value!r}."
-        )
-    return float(value)
+# Lengths are finite and positive: np.inf as the open right end rejects infinity.
+_POSITIVE_LENGTH = Interval(Real, 0, np.inf, closed="neither")
 
 
 def _positive_class_column(classifier, n_columns):
@@ -241,8 +239,7 @@ class PlacementSearch(CachedParamNamesMixin, BaseEstimator):
     Examples
     --------
     >>> import numpy as np
-    >>> from skcontact.datasets._geometry import box
-    >>> from skcontact.placement import PlacementSearch, top_surface_cloud
+    >>> from skcontact.placement import PlacementSearch, box, top_surface_cloud
     >>> class Centred:  # a stand-in classifier: contacts centred under the block are stable
     ...     classes_ = np.array([0, 1])
     ...     def predict_proba(self, X):
@@ -256,6 +253,22 @@ class PlacementSearch(CachedParamNamesMixin, BaseEstimator):
     >>> bool(abs(result.offsets[best]) < 0.0075), round(float(result.heights[best]), 4)
     (True, 0.0305)
     """
+
+    _parameter_constraints: ClassVar[dict] = {
+        "classifier": [HasMethods(["predict_proba"])],
+        "extractor": [None, HasMethods(["transform"])],
+        "aligner": [None, StrOptions({"passthrough"}), HasMethods(["fit_transform"])],
+        "horizontal_step": [_POSITIVE_LENGTH],
+        "n_horizontal": [Interval(Integral, 1, None, closed="left")],
+        "vertical_step": [_POSITIVE_LENGTH],
+        "direction": ["array-like"],
+        "centre": [None, "array-like"],
+        "contact_distance": [_POSITIVE_LENGTH],
+        "surface_radius": [_POSITIVE_LENGTH],
+        "clearance": [Interval(Real, 0, np.inf, closed="left")],
+        "settle": ["boolean"],
+        "min_contacts": [Interval(Integral, 0, None, closed="left")],
+    }
 
     def __init__(
         self,
@@ -290,17 +303,15 @@ class PlacementSearch(CachedParamNamesMixin, BaseEstimator):
 
     # ------------------------------------------------------------------ validation
     def _validated(self):
-        h = _check_real(self.horizontal_step, "horizontal_step")
-        v = _check_real(self.vertical_step, "vertical_step")
-        cd = _check_real(self.contact_distance, "contact_distance")
-        r = _check_real(self.surface_radius, "surface_radius")
-        c = _check_real(self.clearance, "clearance", allow_zero=True)
-        n = self.n_horizontal
-        if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
-            raise ValueError(f"n_horizontal must be a positive integer, got {n!r}.")
-        m = self.min_contacts
-        if isinstance(m, bool) or not isinstance(m, numbers.Integral) or m < 0:
-            raise ValueError(f"min_contacts must be a non-negative integer, got {m!r}.")
+        # Types and ranges are checked by _parameter_constraints (at search); the shape of
+        # the strip direction is checked here.
+        h = float(self.horizontal_step)
+        v = float(self.vertical_step)
+        cd = float(self.contact_distance)
+        r = float(self.surface_radius)
+        c = float(self.clearance)
+        n = int(self.n_horizontal)
+        m = int(self.min_contacts)
         d = np.asarray(self.direction, dtype=np.float64)
         if d.shape != (3,) or not np.all(np.isfinite(d)) or np.hypot(d[0], d[1]) == 0:
             raise ValueError(
@@ -308,11 +319,7 @@ class PlacementSearch(CachedParamNamesMixin, BaseEstimator):
                 f"{self.direction!r}."
             )
         d = d[:2] / np.hypot(d[0], d[1])
-        if not hasattr(self.classifier, "predict_proba"):
-            raise TypeError(
-                f"classifier must have predict_proba, got {type(self.classifier).__name__}."
-            )
-        return h, int(n), v, d, cd, r, c, int(m)
+        return h, n, v, d, cd, r, c, m
 
     def _centre(self, scene, centre):
         if centre is None:
@@ -328,6 +335,7 @@ class PlacementSearch(CachedParamNamesMixin, BaseEstimator):
         return c[:2]
 
     # ------------------------------------------------------------------ search
+    @_fit_context(prefer_skip_nested_validation=True)
     def search(self, block_cloud, scene_cloud, *, centre=None):
         """Find and rank placements of a block on a scene.
 
@@ -348,8 +356,8 @@ class PlacementSearch(CachedParamNamesMixin, BaseEstimator):
             All candidates, their contacts and probabilities, and the ranking.
         """
         h, n, v, d, cd, r, clearance, min_contacts = self._validated()
-        block = _cloud(block_cloud, 0, "block")
-        scene = _cloud(scene_cloud, 0, "scene")
+        block = check_cloud(block_cloud, 0, "block")
+        scene = check_cloud(scene_cloud, 0, "scene")
         if block.shape[0] == 0:
             raise ValueError("block_cloud is empty; the block needs a point-cloud model.")
         if scene.shape[0] == 0:
@@ -450,16 +458,10 @@ class PlacementSearch(CachedParamNamesMixin, BaseEstimator):
         return sets
 
     def _score(self, X):
-        from .frames import ContactFrameAligner
-
         aligner = self.aligner
         if aligner is None:
             aligner = ContactFrameAligner(frame="axis", origin="metadata", axis="metadata")
         if not (isinstance(aligner, str) and aligner == "passthrough"):
-            if isinstance(aligner, str):
-                raise ValueError(
-                    f"aligner must be a transformer or 'passthrough', got {aligner!r}."
-                )
             X = clone(aligner).fit_transform(X)
         proba = np.asarray(self.classifier.predict_proba(X), dtype=np.float64)
         if proba.ndim != 2 or proba.shape[0] != len(X):
@@ -467,360 +469,3 @@ class PlacementSearch(CachedParamNamesMixin, BaseEstimator):
                 f"classifier.predict_proba returned shape {proba.shape} for {len(X)} candidates."
             )
         return proba[:, _positive_class_column(self.classifier, proba.shape[1])]
-
-
-# ============================================================================ towers
-
-
-def toy_blocks():
-    """The simulated toy blocks of the tower demonstration (a child's block set, metres).
-
-    Returns
-    -------
-    dict of str to Block
-        ``"cube"``, ``"brick"``, ``"plank"``, ``"cylinder"``, ``"arch"``, ``"L"``, ``"prism"``,
-        standing on ``z = 0``, centred on the vertical axis, long side along x; shapes and sizes
-        are within those of :func:`~skcontact.datasets.make_stacking`.
-
-    Examples
-    --------
-    >>> from skcontact.placement import toy_blocks
-    >>> sorted(toy_blocks())
-    ['L', 'arch', 'brick', 'cube', 'cylinder', 'plank', 'prism']
-    """
-    blocks = {
-        "cube": box(0.035, 0.035, 0.035),
-        "brick": box(0.06, 0.035, 0.025),
-        "plank": box(0.09, 0.035, 0.018),
-        "cylinder": cylinder(0.017, 0.04),
-        "arch": arch(0.09, 0.035, 0.04, 0.018, 0.013),
-        "L": l_block(0.07, 0.035, 0.015, 0.03, 0.035),
-        "prism": triangular_prism(0.05, 0.03),
-    }
-    for name, b in blocks.items():
-        b.name = name
-    return blocks
-
-
-#: The five predefined block sequences of the demonstration (five towers of five blocks).
-TOWER_SEQUENCES = (
-    ("brick", "cube", "cylinder", "plank", "prism"),
-    ("cube", "cube", "arch", "brick", "cylinder"),
-    ("plank", "L", "cube", "brick", "prism"),
-    ("arch", "brick", "cylinder", "cube", "plank"),
-    ("L", "brick", "arch", "cube", "cylinder"),
-)
-
-
-@dataclass
-class TowerResult:
-    """Outcome of :func:`build_towers`.
-
-    Parameters
-    ----------
-    towers : list of list of Block
-        Per tower, the blocks standing at the end (world coordinates).
-    records : list of list of dict
-        Per tower, one dict per attempted placement: ``name``, ``success`` (the tower stood
-        afterwards), ``probability`` (of the chosen candidate), ``offset`` (along the strip,
-        metres), ``block`` (the block where it was put, resting, even if the tower then fell;
-        None if the search found no supported candidate), ``release_gap`` (metres between the
-        release height chosen from the partial cloud and the exact resting height).
-    board : Block
-        The fixed board.
-    n_placed : int
-        Placements after which the tower stood.
-    n_attempted : int
-        Placements attempted.
-
-    Examples
-    --------
-    >>> result = build_towers(PlacementSearch(classifier))  # doctest: +SKIP
-    >>> f"{result.n_placed} of {result.n_attempted} blocks placed"  # doctest: +SKIP
-
-    See :func:`build_towers` for a complete, runnable example.
-    """
-
-    towers: list
-    records: list
-    board: Block
-    n_placed: int
-    n_attempted: int
-
-
-def _make_board(length, width, thickness):
-    board = box(length, width, thickness).transformed(0.0, (0.0, 0.0, -thickness))
-    board.name = "board"
-    return board
-
-
-def build_towers(
-    search,
-    sequences=None,
-    *,
-    board_size=(0.12, 0.08, 0.012),
-    placement_noise=0.002,
-    point_spacing=0.005,
-    model_noise=0.0005,
-    scene_noise=0.001,
-    normal_noise=0.05,
-    stability_margin=0.0,
-    random_state=None,
-    progress=None,
-):
-    """Build block towers by placement search (the paper's Section 3.3.3 demonstration).
-
-    For each sequence a tower is built on an empty board: for every block in turn the scene is
-    observed from above (:func:`top_surface_cloud` of the board and the standing blocks:
-    partial and noisy), ``search`` picks the most probably stable placement of the block's
-    point-cloud model (sampled from its exact shape with noise, as from a turntable scan), the
-    block is put there -- with a horizontal execution error of standard deviation
-    ``placement_noise`` -- and dropped onto the exact geometry (:func:`~skcontact._towers.drop_block`).
-    The whole tower is then checked for static equilibrium (:func:`tower_is_stable`). A
-    placement counts as a success iff the tower stands; a block whose placement would topple
-    the tower is counted as a failure and removed (it falls off; the rest of the tower is kept,
-    a simplification: which blocks a real collapse would take down is not simulated).
-
-    Parameters
-    ----------
-    search : PlacementSearch
-        The search, with a fitted classifier; its strip is centred on the board.
-    sequences : sequence of sequence of (str or Block), default=None
-        Block sequences, one per tower: names of :func:`toy_blocks` or Blocks (standing on
-        ``z = 0`` around the vertical axis). None means :data:`TOWER_SEQUENCES` (five towers
-        of five blocks).
-    board_size : tuple of 3 float, default=(0.12, 0.08, 0.012)
-        Length (along the strip), width and thickness of the board (metres); its top is at
-        ``z = 0``, centred on the origin.
-    placement_noise : float, default=0.002
-        Standard deviation of the robot's horizontal placement error per axis (metres).
-    point_spacing : float, default=0.005
-        Pitch of the block models and of the camera's pixels (metres).
-    model_noise : float, default=0.0005
-        Noise of the block models' points (metres).
-    scene_noise : float, default=0.001
-        Noise of the observed scene points (metres).
-    normal_noise : float, default=0.05
-        Noise of the normals of both clouds.
-    stability_margin : float, default=0.0
-        Margin of the equilibrium check (:func:`tower_is_stable`).
-    random_state : int, RandomState instance or None, default=None
-        Seed of the noise.
-    progress : None, bool or callable, default=None
-        Progress reporting per placement (see ``skcontact._progress.make_progress``).
-
-    Returns
-    -------
-    TowerResult
-        The towers, per-placement records and the counts.
-
-    Examples
-    --------
-    >>> from sklearn.pipeline import make_pipeline
-    >>> from skcontact import BhattacharyyaKernel, ContactFrameAligner, KernelLogisticRegression
-    >>> from skcontact.datasets import make_stacking
-    >>> from skcontact.placement import PlacementSearch, build_towers
-    >>> data = make_stacking(n_samples=60, random_state=0)
-    >>> X = ContactFrameAligner().fit_transform(data.contacts)
-    >>> clf = make_pipeline(BhattacharyyaKernel(sigma_p=0.005, sigma_n=0.05),
-    ...                     KernelLogisticRegression(C=10.0)).fit(X, data.target)
-    >>> result = build_towers(PlacementSearch(clf), [["cube", "brick"]], random_state=0)
-    >>> result.n_attempted
-    2
-    """
-    from ._towers import _check_blocks
-    from .datasets._base import _add_noise
-
-    if not isinstance(search, PlacementSearch):
-        raise TypeError(f"search must be a PlacementSearch, got {type(search).__name__}.")
-    catalogue = toy_blocks()
-    if sequences is None:
-        sequences = TOWER_SEQUENCES
-    seqs = []
-    for t, seq in enumerate(sequences):
-        blocks = []
-        for k, item in enumerate(seq):
-            if isinstance(item, str):
-                if item not in catalogue:
-                    raise ValueError(
-                        f"Tower {t}, block {k}: unknown block {item!r}; choose from "
-                        f"{sorted(catalogue)} or pass a Block."
-                    )
-                blocks.append(catalogue[item])
-            else:
-                blocks.append(_check_blocks([item], f"sequences[{t}]")[0])
-        seqs.append(blocks)
-    size = np.asarray(board_size, dtype=np.float64)
-    if size.shape != (3,) or not np.all(np.isfinite(size)) or np.any(size <= 0):
-        raise ValueError(f"board_size must be three positive lengths, got {board_size!r}.")
-    placement_noise = _check_real(placement_noise, "placement_noise", allow_zero=True)
-    point_spacing = _check_real(point_spacing, "point_spacing")
-    model_noise = _check_real(model_noise, "model_noise", allow_zero=True)
-    scene_noise = _check_real(scene_noise, "scene_noise", allow_zero=True)
-    normal_noise = _check_real(normal_noise, "normal_noise", allow_zero=True)
-    rng = check_random_state(random_state)
-    board = _make_board(*size)
-
-    total = sum(len(s) for s in seqs)
-    bar = make_progress(progress, total, desc="towers")
-    towers, records = [], []
-    n_placed = 0
-    for seq in seqs:
-        standing, recs = [], []
-        for block in seq:
-            scene = top_surface_cloud(
-                [board, *standing],
-                spacing=point_spacing,
-                noise=scene_noise,
-                normal_noise=normal_noise,
-                random_state=rng,
-            )
-            model = _add_noise(block.sample_surface(point_spacing), model_noise, normal_noise, rng)
-            result = search.search(model, scene, centre=(0.0, 0.0))
-            rec = {
-                "name": block.name,
-                "success": False,
-                "probability": result.best_probability,
-                "offset": float(result.offsets[result.best_index]),
-                "block": None,
-                "release_gap": float("nan"),
-            }
-            if result.supported[result.best_index]:
-                t = result.best_translation
-                t[:2] += rng.normal(scale=placement_noise, size=2) if placement_noise else 0.0
-                high = block.transformed(0.0, (t[0], t[1], 1.0 + t[2]))
-                rested = drop_block(high, [board, *standing])
-                if rested is not None:
-                    rec["block"] = rested
-                    rec["release_gap"] = float(t[2] - (rested.z_min - block.z_min))
-                    if tower_is_stable([*standing, rested], [board], margin=stability_margin):
-                        rec["success"] = True
-                        standing.append(rested)
-                        n_placed += 1
-            recs.append(rec)
-            bar.update()
-        towers.append(standing)
-        records.append(recs)
-    bar.close()
-    return TowerResult(
-        towers=towers,
-        records=records,
-        board=board,
-        n_placed=n_placed,
-        n_attempted=total,
-    )
-
-
-def _side_view_polygons(block):
-    """Side-view (x, z) rectangles of a block's parts."""
-    out = []
-    for p in block.parts:
-        x0, x1 = float(p.polygon[:, 0].min()), float(p.polygon[:, 0].max())
-        out.append(np.array([[x0, p.z0], [x1, p.z0], [x1, p.z1], [x0, p.z1]]))
-    return out
-
-
-def plot_towers(result, *, axes=None, title=None, show_failures=True):
-    """Side view of the towers of :func:`build_towers`, blocks coloured one by one.
-
-    Parameters
-    ----------
-    result : TowerResult
-        The towers.
-    axes : sequence of matplotlib Axes, default=None
-        One axes per tower; None creates a figure with one panel per tower.
-    title : str, default=None
-        Figure title; None writes the count of blocks placed without collapse.
-    show_failures : bool, default=True
-        Draw each failed placement as a dashed red outline where the block was put.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        The figure.
-
-    Examples
-    --------
-    See :func:`build_towers` for ``result``; then
-
-    >>> fig = plot_towers(result)  # doctest: +SKIP
-    >>> fig.savefig("towers.png")  # doctest: +SKIP
-    """
-    try:
-        import matplotlib.pyplot as plt
-        from matplotlib.patches import Polygon
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "plot_towers needs matplotlib: pip install skcontact[plot]  (or: pip install "
-            "matplotlib)."
-        ) from exc
-    n = len(result.records)
-    if axes is None:
-        fig, axes = plt.subplots(1, n, figsize=(2.6 * n + 0.6, 4.2), sharey=True, squeeze=False)
-        axes = axes[0]
-    else:
-        axes = list(np.ravel(axes))
-        fig = axes[0].figure
-    cmap = plt.get_cmap("tab10")
-    board = result.board
-    bx0, bx1 = board.parts[0].polygon[:, 0].min(), board.parts[0].polygon[:, 0].max()
-    z_top = max(
-        [board.z_max] + [r["block"].z_max for rs in result.records for r in rs if r["block"]]
-    )
-    for t, (ax, recs) in enumerate(zip(axes, result.records)):
-        for poly in _side_view_polygons(board):
-            ax.add_patch(Polygon(100 * poly, closed=True, fc="0.6", ec="0.3", lw=0.8))
-        n_ok = 0
-        for k, rec in enumerate(recs):
-            block = rec["block"]
-            if block is None:
-                continue
-            if rec["success"]:
-                n_ok += 1
-                for poly in _side_view_polygons(block):
-                    ax.add_patch(
-                        Polygon(100 * poly, closed=True, fc=cmap(k % 10), ec="k", lw=0.8, alpha=0.9)
-                    )
-                c = block.center_of_mass()
-                zc = 0.5 * (block.z_min + block.z_max)
-                ax.text(
-                    100 * c[0],
-                    100 * zc,
-                    f"{k + 1}",
-                    ha="center",
-                    va="center",
-                    fontsize=9,
-                    color="white",
-                    fontweight="bold",
-                )
-            elif show_failures:
-                for poly in _side_view_polygons(block):
-                    ax.add_patch(
-                        Polygon(100 * poly, closed=True, fill=False, ec="red", ls="--", lw=1.2)
-                    )
-                c = block.center_of_mass()
-                ax.text(
-                    100 * c[0],
-                    100 * block.z_max + 0.3,
-                    f"{k + 1} fell",
-                    ha="center",
-                    va="bottom",
-                    fontsize=8,
-                    color="red",
-                )
-        names = ", ".join(f"{k + 1} {r['name']}" for k, r in enumerate(recs))
-        ax.set_title(f"tower {t + 1}: {n_ok}/{len(recs)} placed", fontsize=10)
-        ax.set_xlabel(names, fontsize=7)
-        ax.set_xlim(100 * bx0 - 3, 100 * bx1 + 3)
-        ax.set_ylim(100 * board.z_min - 0.5, 100 * z_top + 2)
-        ax.set_aspect("equal")
-        ax.tick_params(labelsize=8)
-    axes[0].set_ylabel("height (cm)")
-    if title is None:
-        title = (
-            f"Block towers by placement search: {result.n_placed} of {result.n_attempted} "
-            "blocks placed without collapse (side view, cm)"
-        )
-    fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    return fig

@@ -9,24 +9,20 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from ._optional import import_optional
+
 __all__ = [
     "plot_coclustering",
     "plot_contacts",
     "plot_hyperparameter_histograms",
     "plot_kernel_matrix",
     "plot_learning_curves",
+    "plot_towers",
 ]
 
 
 def _pyplot():
-    try:
-        import matplotlib.pyplot as plt
-    except ImportError as exc:
-        raise ImportError(
-            "skcontact.plotting requires matplotlib; install it with "
-            "`pip install skcontact[plot]` (or `pip install matplotlib`)."
-        ) from exc
-    return plt
+    return import_optional("matplotlib.pyplot", extra="plot", purpose="skcontact.plotting")
 
 
 def _new_axes(ax, **subplot_kw):
@@ -638,4 +634,113 @@ def plot_hyperparameter_histograms(
         ax.set_xlabel(label)
     if title:
         fig.suptitle(title)
+    return fig
+
+
+def _side_view_polygons(block):
+    """Side-view (x, z) rectangles of a block's parts."""
+    out = []
+    for p in block.parts:
+        x0, x1 = float(p.polygon[:, 0].min()), float(p.polygon[:, 0].max())
+        out.append(np.array([[x0, p.z0], [x1, p.z0], [x1, p.z1], [x0, p.z1]]))
+    return out
+
+
+def plot_towers(result, *, axes=None, title=None, show_failures=True):
+    """Side view of the towers of :func:`~skcontact.experiments.towers.build_towers`, blocks coloured one by one.
+
+    Parameters
+    ----------
+    result : TowerResult
+        The towers.
+    axes : sequence of matplotlib Axes, default=None
+        One axes per tower; None creates a figure with one panel per tower.
+    title : str, default=None
+        Figure title; None writes the count of blocks placed without collapse.
+    show_failures : bool, default=True
+        Draw each failed placement as a dashed red outline where the block was put.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+
+    Examples
+    --------
+    See :func:`~skcontact.experiments.towers.build_towers` for ``result``; then
+
+    >>> fig = plot_towers(result)  # doctest: +SKIP
+    >>> fig.savefig("towers.png")  # doctest: +SKIP
+    """
+    plt = _pyplot()
+    Polygon = import_optional("matplotlib.patches", extra="plot", purpose="Plotting").Polygon
+    n = len(result.records)
+    if axes is None:
+        fig, axes = plt.subplots(1, n, figsize=(2.6 * n + 0.6, 4.2), sharey=True, squeeze=False)
+        axes = axes[0]
+    else:
+        axes = list(np.ravel(axes))
+        fig = axes[0].figure
+    cmap = plt.get_cmap("tab10")
+    board = result.board
+    bx0, bx1 = board.parts[0].polygon[:, 0].min(), board.parts[0].polygon[:, 0].max()
+    z_top = max(
+        [board.z_max] + [r["block"].z_max for rs in result.records for r in rs if r["block"]]
+    )
+    for t, (ax, recs) in enumerate(zip(axes, result.records)):
+        for poly in _side_view_polygons(board):
+            ax.add_patch(Polygon(100 * poly, closed=True, fc="0.6", ec="0.3", lw=0.8))
+        n_ok = 0
+        for k, rec in enumerate(recs):
+            block = rec["block"]
+            if block is None:
+                continue
+            if rec["success"]:
+                n_ok += 1
+                for poly in _side_view_polygons(block):
+                    ax.add_patch(
+                        Polygon(100 * poly, closed=True, fc=cmap(k % 10), ec="k", lw=0.8, alpha=0.9)
+                    )
+                c = block.center_of_mass()
+                zc = 0.5 * (block.z_min + block.z_max)
+                ax.text(
+                    100 * c[0],
+                    100 * zc,
+                    f"{k + 1}",
+                    ha="center",
+                    va="center",
+                    fontsize=9,
+                    color="white",
+                    fontweight="bold",
+                )
+            elif show_failures:
+                for poly in _side_view_polygons(block):
+                    ax.add_patch(
+                        Polygon(100 * poly, closed=True, fill=False, ec="red", ls="--", lw=1.2)
+                    )
+                c = block.center_of_mass()
+                ax.text(
+                    100 * c[0],
+                    100 * block.z_max + 0.3,
+                    f"{k + 1} fell",
+                    ha="center",
+                    va="bottom",
+                    fontsize=8,
+                    color="red",
+                )
+        names = ", ".join(f"{k + 1} {r['name']}" for k, r in enumerate(recs))
+        ax.set_title(f"tower {t + 1}: {n_ok}/{len(recs)} placed", fontsize=10)
+        ax.set_xlabel(names, fontsize=7)
+        ax.set_xlim(100 * bx0 - 3, 100 * bx1 + 3)
+        ax.set_ylim(100 * board.z_min - 0.5, 100 * z_top + 2)
+        ax.set_aspect("equal")
+        ax.tick_params(labelsize=8)
+    axes[0].set_ylabel("height (cm)")
+    if title is None:
+        title = (
+            f"Block towers by placement search: {result.n_placed} of {result.n_attempted} "
+            "blocks placed without collapse (side view, cm)"
+        )
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
     return fig

@@ -24,13 +24,9 @@ from skcontact.datasets._geometry import (
     signed_distance_to_polygon,
     support_polygon,
 )
-from skcontact.placement import (
-    TOWER_SEQUENCES,
-    PlacementSearch,
-    build_towers,
-    plot_towers,
-    toy_blocks,
-)
+from skcontact.experiments.towers import TOWER_SEQUENCES, build_towers, toy_blocks
+from skcontact.placement import PlacementSearch
+from skcontact.plotting import plot_towers
 
 
 class SupportOracle:

@@ -18,6 +18,7 @@ from skcontact.plotting import (  # noqa: E402
     plot_hyperparameter_histograms,
     plot_kernel_matrix,
     plot_learning_curves,
+    plot_towers,
 )
 
 
@@ -260,5 +261,8 @@ def test_hyperparameter_errors_and_given_axes():
 
 def test_missing_matplotlib_gives_clear_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "matplotlib.pyplot", None)
-    with pytest.raises(ImportError, match=r"pip install skcontact\[plot\]"):
+    with pytest.raises(ImportError, match=r'pip install "skcontact\[plot\]"'):
         plot_coclustering([0, 1])
+    # plot_towers fails before touching its argument.
+    with pytest.raises(ImportError, match=r'pip install "skcontact\[plot\]"'):
+        plot_towers(None)
