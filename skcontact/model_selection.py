@@ -11,6 +11,7 @@ protocol for any scikit-learn classifier or pipeline.
 import numbers
 import warnings
 from dataclasses import dataclass, field
+from numbers import Integral, Real
 
 import joblib
 import numpy as np
@@ -20,8 +21,11 @@ from sklearn.exceptions import FitFailedWarning
 from sklearn.model_selection import GridSearchCV, ParameterGrid, StratifiedKFold, check_cv
 from sklearn.pipeline import Pipeline
 from sklearn.utils import _safe_indexing, check_random_state
+from sklearn.utils._param_validation import HasMethods, Interval, validate_params
 from sklearn.utils.validation import _num_samples, check_consistent_length, column_or_1d
 
+from ._estimator import get_contact_tags
+from ._optional import import_optional
 from ._progress import make_progress
 
 __all__ = ["LearningCurveResult", "contact_learning_curve"]
@@ -167,13 +171,9 @@ class LearningCurveResult:
         pandas.DataFrame
             Columns ``train_size``, ``mean_accuracy``, ``stderr_accuracy``, ``n_tested``.
         """
-        try:
-            import pandas as pd
-        except ImportError as exc:  # pragma: no cover - depends on the environment
-            raise ImportError(
-                "LearningCurveResult.to_frame requires pandas: pip install pandas "
-                "(or use to_dict())."
-            ) from exc
+        pd = import_optional(
+            "pandas", extra="io", purpose="LearningCurveResult.to_frame (or use to_dict())"
+        )
         return pd.DataFrame(
             {
                 "train_size": np.asarray(self.train_sizes, dtype=np.int64),
@@ -238,12 +238,6 @@ def _check_train_sizes(train_sizes, min_pool):
     return unique
 
 
-def _check_positive_int(value, name, minimum=1):
-    if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}.")
-    return int(value)
-
-
 # ---------------------------------------------------------------------------- drawing
 def _draw_training_set(rng, pool, codes, size, min_count, fold, pool_classes):
     """Draw ``size`` indices from ``pool`` with replacement until every class is present."""
@@ -280,18 +274,16 @@ _FAST_SEARCH = True
 def _first_step_kind(step):
     """``"pairwise"``, ``"rowwise"`` or ``None``: how a pipeline's first step can be shared.
 
-    ``"pairwise"``: a skcontact set kernel whose values are bitwise deterministic per pair, so
-    ``fit(X[a]).transform(X[b])`` equals the slice ``[b][:, a]`` of its Gram matrix on ``X``.
-    ``"rowwise"``: a transformer whose output rows do not depend on the rows it was fitted on
-    (it says so through ``_skcontact_rowwise()``, e.g. a bag of contacts with a given
-    dictionary).
+    Read from the step's declared :class:`~skcontact._estimator.ContactTags`:
+    ``"pairwise"`` for a set kernel with ``exact_pairs`` (its values are bitwise deterministic
+    per pair, so ``fit(X[a]).transform(X[b])`` equals the slice ``[b][:, a]`` of its Gram
+    matrix on ``X``); ``"rowwise"`` for a transformer whose output rows do not depend on the
+    rows it was fitted on (e.g. a bag of contacts with a given dictionary).
     """
-    from .kernels._base import _SetKernelBase
-
-    if isinstance(step, _SetKernelBase):
-        return "pairwise" if getattr(step, "_exact_pairs", True) else None
-    rowwise = getattr(step, "_skcontact_rowwise", None)
-    if callable(rowwise) and rowwise():
+    tags = get_contact_tags(step)
+    if tags.set_kernel and tags.exact_pairs:
+        return "pairwise"
+    if tags.rowwise:
         return "rowwise"
     return None
 
@@ -351,9 +343,8 @@ def _shared_first_step_search(estimator, X, y, candidates, inner, groups):
     feature_kernel = None
     if len(estimator.steps) >= 3 and all(kind == "rowwise" for _, kind in steps.values()):
         second_name, second = estimator.steps[1]
-        marked = getattr(second, "_skcontact_feature_kernel", None)
         untouched = not any(k.startswith(second_name + "__") for c in candidates for k in c)
-        if callable(marked) and marked() and untouched:
+        if get_contact_tags(second).feature_kernel and untouched:
             feature_kernel = second
             estimator = Pipeline([estimator.steps[0], *estimator.steps[2:]])
     if len(estimator.steps) == 2:
@@ -471,6 +462,25 @@ def _run_job(key, estimator, X, y, train_idx, test_idx, search, param_grid, para
 
 
 # ---------------------------------------------------------------------------- protocol
+@validate_params(
+    {
+        "estimator": [HasMethods(["fit", "predict"])],
+        "X": ["array-like"],
+        "y": ["array-like"],
+        "train_sizes": ["array-like", Real],
+        "n_resamples": [Interval(Integral, 1, None, closed="left")],
+        "cv": ["cv_object"],
+        "groups": ["array-like", None],
+        "param_grid": [dict, list, None],
+        "inner_cv": [Interval(Integral, 2, None, closed="left"), HasMethods(["split"])],
+        "scoring": [str, callable, None],
+        "fix_params_above": [Interval(Real, None, None, closed="neither"), None],
+        "n_jobs": [Integral, None],
+        "random_state": ["random_state"],
+        "progress": [None, "boolean", callable],
+    },
+    prefer_skip_nested_validation=True,
+)
 def contact_learning_curve(
     estimator,
     X,
@@ -622,45 +632,70 @@ def contact_learning_curve(
     >>> len(res.selected_params), sorted(res.selected_params[0])
     (18, ['fold', 'inner_score', 'params', 'resample', 'searched', 'size'])
     """
-    # -- inputs
+    y_arr, classes, codes, n_samples = _check_labels(X, y)
+    candidates = list(ParameterGrid(param_grid)) if param_grid is not None else None
+    do_search = candidates is not None and len(candidates) > 1
+    if fix_params_above is not None and candidates is None:
+        raise ValueError("fix_params_above requires a param_grid.")
+
+    # Seeds are drawn in this order (see Notes): the outer splitter's, then one per fit.
+    rng = check_random_state(random_state)
+    splits = _outer_splits(cv, rng.randint(_MAX_SEED), X, y_arr, groups, codes, classes)
+    n_folds = len(splits)
+    sizes = _check_train_sizes(train_sizes, min(tr.size for tr, _ in splits))
+    seeds = rng.randint(_MAX_SEED, size=(n_folds, sizes.size, n_resamples))
+    ref_size, searched_size = _search_plan(sizes, fix_params_above, do_search)
+    draws = _draw_all_training_sets(splits, sizes, codes, seeds, searched_size)
+
+    reporter = make_progress(progress, total=len(draws), desc="learning curve")
+    try:
+        outputs = _fit_all(
+            draws,
+            splits,
+            sizes,
+            searched_size,
+            ref_size,
+            candidates,
+            reporter,
+            estimator=estimator,
+            X=X,
+            y=y_arr,
+            param_grid=param_grid,
+            inner_cv=inner_cv,
+            scoring=scoring,
+            n_jobs=n_jobs,
+        )
+    finally:
+        reporter.close()
+    return _aggregate(outputs, splits, sizes, searched_size, candidates, n_samples, n_resamples)
+
+
+# ---------------------------------------------------------------------------- protocol steps
+def _check_labels(X, y):
+    """The labels as a 1-D array, their classes and integer codes, and the sample count."""
     y_arr = column_or_1d(np.asarray(y), warn=True)
     check_consistent_length(X, y_arr)
     n_samples = _num_samples(X)
     if n_samples == 0:
         raise ValueError("X has no samples.")
     classes, codes = np.unique(y_arr, return_inverse=True)
-    codes = codes.astype(np.int64)
     if classes.size < 2:
         raise ValueError(f"y must contain at least two classes, got {classes.tolist()}.")
-    n_resamples = _check_positive_int(n_resamples, "n_resamples")
-    if isinstance(inner_cv, numbers.Integral):
-        inner_cv = _check_positive_int(inner_cv, "inner_cv", minimum=2)
-    elif not hasattr(inner_cv, "split"):
-        raise TypeError(f"inner_cv must be an int or a splitter with split(), got {inner_cv!r}.")
+    return y_arr, classes, codes.astype(np.int64), n_samples
 
-    candidates = list(ParameterGrid(param_grid)) if param_grid is not None else None
-    do_search = candidates is not None and len(candidates) > 1
-    if fix_params_above is not None:
-        if candidates is None:
-            raise ValueError("fix_params_above requires a param_grid.")
-        if not isinstance(fix_params_above, numbers.Real) or isinstance(fix_params_above, bool):
-            raise TypeError(f"fix_params_above must be a number, got {fix_params_above!r}.")
 
-    # -- outer splits and seeds
-    rng = check_random_state(random_state)
-    cv_seed = rng.randint(_MAX_SEED)
+def _outer_splits(cv, cv_seed, X, y, groups, codes, classes):
+    """The outer (train, test) index pairs; every training pool holds at least two classes."""
+    n_samples = _num_samples(X)
     if isinstance(cv, numbers.Integral) and not isinstance(cv, bool):
-        outer = StratifiedKFold(
-            n_splits=_check_positive_int(cv, "cv", minimum=2), shuffle=True, random_state=cv_seed
-        )
+        outer = StratifiedKFold(n_splits=int(cv), shuffle=True, random_state=cv_seed)
     else:
-        outer = check_cv(cv, y_arr, classifier=True)
+        outer = check_cv(cv, y, classifier=True)
     splits = [
         (np.asarray(tr, dtype=np.int64), np.asarray(te, dtype=np.int64))
-        for tr, te in outer.split(np.zeros((n_samples, 1)), y_arr, groups)
+        for tr, te in outer.split(np.zeros((n_samples, 1)), y, groups)
     ]
-    n_folds = len(splits)
-    if n_folds == 0:
+    if not splits:
         raise ValueError("The outer cross-validation produced no splits.")
     for k, (tr, te) in enumerate(splits):
         if tr.size == 0 or te.size == 0:
@@ -670,25 +705,28 @@ def contact_learning_curve(
                 f"Outer fold {k}'s training pool contains a single class "
                 f"({classes[codes[tr[0]]]!r}); use a stratified outer cv."
             )
-    sizes = _check_train_sizes(train_sizes, min(tr.size for tr, _ in splits))
-    n_sizes = sizes.size
-    seeds = rng.randint(_MAX_SEED, size=(n_folds, n_sizes, n_resamples))
+    return splits
 
-    if fix_params_above is not None:
-        below = sizes[sizes <= fix_params_above]
-        if below.size == 0:
-            raise ValueError(
-                f"fix_params_above={fix_params_above} is below every training size "
-                f"{sizes.tolist()}; no size to take the fixed hyperparameters from."
-            )
-        ref_size = int(below.max())
-        searched_size = sizes <= fix_params_above
-    else:
-        ref_size = None
-        searched_size = np.ones(n_sizes, dtype=bool)
-    searched_size &= do_search
 
-    # -- draw every training set up front (cheap, and independent of n_jobs)
+def _search_plan(sizes, fix_params_above, do_search):
+    """The reference size of fixed hyperparameters (or None) and which sizes are searched."""
+    if fix_params_above is None:
+        return None, np.full(sizes.size, do_search, dtype=bool)
+    below = sizes[sizes <= fix_params_above]
+    if below.size == 0:
+        raise ValueError(
+            f"fix_params_above={fix_params_above} is below every training size "
+            f"{sizes.tolist()}; no size to take the fixed hyperparameters from."
+        )
+    return int(below.max()), (sizes <= fix_params_above) & do_search
+
+
+def _draw_all_training_sets(splits, sizes, codes, seeds, searched_size):
+    """Every training set, keyed ``(fold, size index, resample)``, drawn before any fit.
+
+    Drawing is cheap, and drawing up front makes the sets independent of ``n_jobs``.
+    """
+    n_resamples = seeds.shape[2]
     draws = {}
     for k, (tr, _) in enumerate(splits):
         pool_classes = np.unique(codes[tr])
@@ -705,9 +743,17 @@ def contact_learning_curve(
                 draws[k, j, r] = _draw_training_set(
                     gen, tr, codes, int(s), min_count, k, pool_classes
                 )
+    return draws
 
-    # -- fit (two phases when hyperparameters are fixed above a size)
-    reporter = make_progress(progress, total=n_folds * n_sizes * n_resamples, desc="learning curve")
+
+def _fit_all(draws, splits, sizes, searched_size, ref_size, candidates, reporter, **job):
+    """Fit and score one classifier per drawn set; ``{key: (correct, best, params, score)}``.
+
+    With ``ref_size`` the searched sizes run first; each fold's most often selected setting
+    at the reference size (ties: the earliest in ``ParameterGrid`` order) is then used
+    without a search for the larger sizes.
+    """
+    n_jobs = job.pop("n_jobs")
     outputs = {}
     parallel = Parallel(n_jobs=n_jobs, prefer="threads", return_as="generator_unordered")
 
@@ -715,43 +761,48 @@ def contact_learning_curve(
         for key, out in parallel(
             delayed(_run_job)(
                 key,
-                estimator,
-                X,
-                y_arr,
+                job["estimator"],
+                job["X"],
+                job["y"],
                 draws[key],
                 splits[key[0]][1],
                 bool(searched_size[key[1]]),
-                param_grid,
+                job["param_grid"],
                 params_for(key),
-                inner_cv,
-                scoring,
+                job["inner_cv"],
+                job["scoring"],
             )
             for key in keys
         ):
             outputs[key] = out
             reporter.update(1)
 
+    n_folds, n_sizes = len(splits), sizes.size
+    n_resamples = len(draws) // (n_folds * n_sizes)
     all_keys = [
         (k, j, r) for j in range(n_sizes) for k in range(n_folds) for r in range(n_resamples)
     ]
-    single = candidates[0] if candidates is not None and not do_search else None
-    try:
-        if ref_size is not None and do_search:
-            first = [key for key in all_keys if searched_size[key[1]]]
-            run(first, lambda key: None)
-            j_ref = int(np.flatnonzero(sizes == ref_size)[0])
-            fixed = {}
-            for k in range(n_folds):
-                chosen = [outputs[k, j_ref, r][1] for r in range(n_resamples)]
-                fixed[k] = candidates[int(np.bincount(chosen, minlength=len(candidates)).argmax())]
-            rest = [key for key in all_keys if not searched_size[key[1]]]
-            run(rest, lambda key: fixed[key[0]])
-        else:
-            run(all_keys, lambda key: single)
-    finally:
-        reporter.close()
+    do_search = candidates is not None and len(candidates) > 1
+    if ref_size is not None and do_search:
+        run([key for key in all_keys if searched_size[key[1]]], lambda key: None)
+        j_ref = int(np.flatnonzero(sizes == ref_size)[0])
+        fixed = {}
+        for k in range(n_folds):
+            chosen = [outputs[k, j_ref, r][1] for r in range(n_resamples)]
+            fixed[k] = candidates[int(np.bincount(chosen, minlength=len(candidates)).argmax())]
+        run([key for key in all_keys if not searched_size[key[1]]], lambda key: fixed[key[0]])
+    else:
+        single = candidates[0] if candidates is not None and not do_search else None
+        run(all_keys, lambda key: single)
+    return outputs
 
-    # -- aggregate (integer sums, so the result does not depend on completion order)
+
+def _aggregate(outputs, splits, sizes, searched_size, candidates, n_samples, n_resamples):
+    """Per-sample accuracies, their mean and standard error, and the selection records.
+
+    Sums are over integers, so the result does not depend on the order jobs completed in.
+    """
+    n_sizes, n_folds = sizes.size, len(splits)
     correct_sum = np.zeros((n_sizes, n_samples), dtype=np.int64)
     test_counts = np.zeros((n_sizes, n_samples), dtype=np.int64)
     selected = []

@@ -23,6 +23,7 @@ from sklearn.pipeline import make_pipeline
 
 import skcontact.model_selection as ms
 from skcontact._contact_sets import ContactSets, check_contact_sets
+from skcontact._estimator import ContactTags
 from skcontact.model_selection import LearningCurveResult, contact_learning_curve
 
 MAX_SEED = 2**31 - 1
@@ -665,3 +666,122 @@ def test_shared_first_step_search_defers_failing_settings_to_gridsearchcv():
     estimator = make_pipeline(BhattacharyyaKernel(), KernelLogisticRegression())
     grid = list(ParameterGrid({"bhattacharyyakernel__sigma_p": [0.01, -1.0]}))
     assert ms._shared_first_step_search(estimator, X, y, grid, StratifiedKFold(3), None) is None
+
+
+# ------------------------------------------- the shortcut follows declared tags, not classes
+def _set_means(X):
+    return np.array([c[:, :6].mean(axis=0) for c in check_contact_sets(X)])
+
+
+class _MeanRBFSetKernel(TransformerMixin, BaseEstimator):
+    """Test set kernel: RBF between the sets' mean contacts, computed per pair."""
+
+    def __init__(self, gamma=1.0):
+        self.gamma = gamma
+
+    def fit(self, X, y=None):
+        self.means_ = _set_means(X)
+        return self
+
+    def transform(self, X):
+        diff = _set_means(X)[:, None, :] - self.means_[None, :, :]
+        return np.exp(-self.gamma * (diff**2).sum(axis=-1))
+
+
+class _TaggedSetKernel(_MeanRBFSetKernel):
+    def __skcontact_tags__(self):
+        return ContactTags(set_kernel=True, exact_pairs=True)
+
+
+class _MeanFeatures(TransformerMixin, BaseEstimator):
+    """Test row-wise transformer: each set's mean contact, scaled."""
+
+    def __init__(self, scale=1.0):
+        self.scale = scale
+
+    def fit(self, X, y=None):
+        return self
+
+    def transform(self, X):
+        return self.scale * _set_means(X)
+
+    def __skcontact_tags__(self):
+        return ContactTags(rowwise=True)
+
+
+class _RowRBF(TransformerMixin, BaseEstimator):
+    """Test feature kernel: RBF between feature rows, computed per pair."""
+
+    def __init__(self, gamma=1.0):
+        self.gamma = gamma
+
+    def fit(self, X, y=None):
+        self.X_ = np.asarray(X)
+        return self
+
+    def transform(self, X):
+        diff = np.asarray(X)[:, None, :] - self.X_[None, :, :]
+        return np.exp(-self.gamma * (diff**2).sum(axis=-1))
+
+    def __skcontact_tags__(self):
+        return ContactTags(feature_kernel=True)
+
+
+def _tagged_estimators():
+    from skcontact import KernelLogisticRegression
+
+    return {
+        "set kernel": (
+            make_pipeline(_TaggedSetKernel(), KernelLogisticRegression()),
+            {"_taggedsetkernel__gamma": [10.0, 1000.0], "kernellogisticregression__C": [1.0, 10.0]},
+        ),
+        "rowwise": (
+            make_pipeline(_MeanFeatures(), LogisticRegression()),
+            {"_meanfeatures__scale": [1.0, 50.0]},
+        ),
+        "feature kernel": (
+            make_pipeline(_MeanFeatures(), _RowRBF(gamma=100.0), KernelLogisticRegression()),
+            {"_meanfeatures__scale": [1.0, 5.0]},
+        ),
+    }
+
+
+@pytest.mark.parametrize("name", ["set kernel", "rowwise", "feature kernel"])
+def test_shortcut_follows_declared_tags_and_equals_gridsearchcv(name, monkeypatch):
+    X, y = _contact_problem()
+    estimator, grid = _tagged_estimators()[name]
+    candidates = list(ParameterGrid(grid))
+    shortcut = ms._shared_first_step_search(
+        estimator, X[:30], y[:30], candidates, StratifiedKFold(3), None
+    )
+    assert shortcut is not None
+    gs = GridSearchCV(clone(estimator), grid, cv=StratifiedKFold(3)).fit(X[:30], y[:30])
+    assert shortcut[0] == gs.best_index_ and shortcut[1] == gs.best_params_
+    assert shortcut[2] == gs.best_score_
+    kwargs = dict(
+        train_sizes=[12, 30], n_resamples=2, cv=3, param_grid=grid, inner_cv=3, random_state=1
+    )
+    fast = ms.contact_learning_curve(estimator, X, y, **kwargs)
+    monkeypatch.setattr(ms, "_FAST_SEARCH", False)
+    slow = ms.contact_learning_curve(estimator, X, y, **kwargs)
+    np.testing.assert_array_equal(fast.per_sample_accuracy, slow.per_sample_accuracy)
+    assert [r["params"] for r in fast.selected_params] == [
+        r["params"] for r in slow.selected_params
+    ]
+    assert [r["inner_score"] for r in fast.selected_params] == [
+        r["inner_score"] for r in slow.selected_params
+    ]
+
+
+def test_shortcut_declines_a_kernel_without_declared_tags():
+    from skcontact import KernelLogisticRegression
+
+    X, y = _contact_problem()
+    untagged = make_pipeline(_MeanRBFSetKernel(), KernelLogisticRegression())
+    grid = list(ParameterGrid({"_meanrbfsetkernel__gamma": [10.0, 1000.0]}))
+    assert ms._shared_first_step_search(untagged, X, y, grid, StratifiedKFold(3), None) is None
+    inexact = make_pipeline(_TaggedSetKernel(), KernelLogisticRegression())
+    inexact.steps[0][1].__skcontact_tags__ = lambda: ContactTags(set_kernel=True)
+    assert ms._first_step_kind(inexact.steps[0][1]) is None
+    assert ms._first_step_kind(_TaggedSetKernel()) == "pairwise"
+    assert ms._first_step_kind(_MeanFeatures()) == "rowwise"
