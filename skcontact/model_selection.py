@@ -568,8 +568,9 @@ def contact_learning_curve(
     progress : None, bool or callable, default=None
         ``None``: a ``tqdm`` bar if ``tqdm`` is installed (``pip install
         skcontact[progress]``) and standard error is a terminal, otherwise silent. ``True``:
-        a bar (plain-text lines without ``tqdm``). ``False``: silent. A callable is called as
-        ``progress(n_done, n_total)`` after each fit.
+        the bar on a terminal, otherwise a plain log line on standard error about every
+        10 s. Both name the current training size, fold and resample. ``False``: silent. A
+        callable is called as ``progress(n_done, n_total)`` after each fit.
 
     Returns
     -------
@@ -754,6 +755,8 @@ def _fit_all(draws, splits, sizes, searched_size, ref_size, candidates, reporter
     without a search for the larger sizes.
     """
     n_jobs = job.pop("n_jobs")
+    n_folds, n_sizes = len(splits), sizes.size
+    n_resamples = len(draws) // (n_folds * n_sizes)
     outputs = {}
     parallel = Parallel(n_jobs=n_jobs, prefer="threads", return_as="generator_unordered")
 
@@ -775,10 +778,12 @@ def _fit_all(draws, splits, sizes, searched_size, ref_size, candidates, reporter
             for key in keys
         ):
             outputs[key] = out
+            k, j, r = key
+            reporter.describe(
+                f"size {int(sizes[j])}, fold {k + 1}/{n_folds}, resample {r + 1}/{n_resamples}"
+            )
             reporter.update(1)
 
-    n_folds, n_sizes = len(splits), sizes.size
-    n_resamples = len(draws) // (n_folds * n_sizes)
     all_keys = [
         (k, j, r) for j in range(n_sizes) for k in range(n_folds) for r in range(n_resamples)
     ]

@@ -522,7 +522,7 @@ def test_progress_callable_and_text_fallback(monkeypatch, capsys):
         progress=lambda done, total: calls.append((done, total)),
     )
     assert calls == [(i, 12) for i in range(1, 13)]
-    monkeypatch.setattr("skcontact._progress._tqdm", lambda: None)
+    monkeypatch.setattr("skcontact._progress._have_tqdm", lambda: False)
     contact_learning_curve(
         LogisticRegression(), X, y, train_sizes=[5], n_resamples=2, cv=2, progress=True
     )

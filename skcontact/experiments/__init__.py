@@ -7,9 +7,10 @@ the result tables beside the paper's figures and writes the JSON results and PNG
 
 from importlib import import_module
 
+from .._progress import progress_label
 from ._report import ExperimentResult
 
-__all__ = ["EXPERIMENTS", "ExperimentResult", "run_experiment"]
+__all__ = ["EXPERIMENTS", "ExperimentResult", "experiment_header", "run_experiment"]
 
 #: Experiment name -> module (imported lazily, so ``skcontact --help`` stays fast).
 EXPERIMENTS = {
@@ -37,6 +38,42 @@ def run_experiment(name, **options):
     ExperimentResult
         Tables, reference figures, data and figure paths.
     """
+    module = _module(name)
+    with progress_label(name):
+        return module.run(**options)
+
+
+def experiment_header(name, *, quick=False):
+    """The lines printed when an experiment starts: its dataset and its expected work.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`EXPERIMENTS`.
+    quick : bool, default=False
+        Whether the quick settings will be used.
+
+    Returns
+    -------
+    str
+        Two lines: ``=== NAME: starting, expected work: ...`` and ``Dataset: ...`` (what the
+        dataset is and why the numbers may differ from the paper's).
+
+    Examples
+    --------
+    >>> from skcontact.experiments import experiment_header
+    >>> print(experiment_header("stacking", quick=True).splitlines()[0])
+    === stacking: starting (quick), expected work: 3 methods x 2 sizes x 3 folds x 3 resamples = 54 classifiers (each after its inner grid search)
+    """
+    module = _module(name)
+    mode = "quick" if quick else "full"
+    return (
+        f"=== {name}: starting ({mode}), expected work: {module.expected_work(quick)}\n"
+        f"Dataset: {module.DATASET}"
+    )
+
+
+def _module(name):
     if name not in EXPERIMENTS:
         raise ValueError(f"Unknown experiment {name!r}; choose from {sorted(EXPERIMENTS)}.")
-    return import_module(EXPERIMENTS[name]).run(**options)
+    return import_module(EXPERIMENTS[name])

@@ -8,7 +8,35 @@ import time
 
 import numpy as np
 
+from .._progress import progress_label
 from ._report import learning_curve_table
+
+#: Why the numbers may differ from the paper's, said beside every experiment's dataset.
+STAND_IN = (
+    "physics-labelled stand-ins for the paper's unpublished robot data, so the numbers may "
+    "differ from the paper's"
+)
+
+
+def curve_work(n_methods, n_sizes, n_folds, n_resamples):
+    """One line: how many classifiers the learning curves of an experiment fit.
+
+    Parameters
+    ----------
+    n_methods, n_sizes, n_folds, n_resamples : int
+        Methods compared, training sizes, outer folds and training sets per fold and size.
+
+    Returns
+    -------
+    str
+        E.g. ``"3 methods x 2 sizes x 3 folds x 3 resamples = 54 classifiers ..."``.
+    """
+    total = n_methods * n_sizes * n_folds * n_resamples
+    return (
+        f"{n_methods} methods x {n_sizes} sizes x {n_folds} folds x {n_resamples} resamples "
+        f"= {total} classifiers (each after its inner grid search)"
+    )
+
 
 #: The paper's ISO grid (Section 3.1.2): sigma_p in metres, sigma_n dimensionless.
 PAPER_SIGMA_P = (0.005, 0.01, 0.025, 0.05, 0.10, 0.15)
@@ -81,21 +109,22 @@ def run_learning_curves(
         _environment(SKCONTACT_CACHE_BYTES="0" if processes else None),
     ):
         for name, (estimator, X, grid) in methods.items():
-            curves[name], seconds[name] = _one_curve(
-                contact_learning_curve,
-                estimator,
-                X,
-                y,
-                train_sizes=train_sizes,
-                n_resamples=n_resamples,
-                cv=cv,
-                param_grid=grid,
-                inner_cv=inner_cv,
-                fix_params_above=fix_params_above,
-                n_jobs=n_jobs,
-                random_state=random_state,
-                progress=progress,
-            )
+            with progress_label(name):
+                curves[name], seconds[name] = _one_curve(
+                    contact_learning_curve,
+                    estimator,
+                    X,
+                    y,
+                    train_sizes=train_sizes,
+                    n_resamples=n_resamples,
+                    cv=cv,
+                    param_grid=grid,
+                    inner_cv=inner_cv,
+                    fix_params_above=fix_params_above,
+                    n_jobs=n_jobs,
+                    random_state=random_state,
+                    progress=progress,
+                )
     return curves, seconds
 
 
@@ -207,6 +236,7 @@ def learning_curve_result(
     seconds,
     *,
     dataset,
+    dataset_line="",
     paper,
     compare_at,
     paper_at,
@@ -225,6 +255,8 @@ def learning_curve_result(
         Output of :func:`run_learning_curves`.
     dataset : str
         Dataset name for the table title.
+    dataset_line : str, default=""
+        One line on what the dataset is and why the numbers may differ from the paper's.
     paper : str
         The paper's reported figures.
     compare_at : int
@@ -247,7 +279,7 @@ def learning_curve_result(
     """
     from ._report import ExperimentResult, learning_curve_table
 
-    result = ExperimentResult(name=name, paper=paper)
+    result = ExperimentResult(name=name, paper=paper, dataset=dataset_line)
     result.tables.append((f"Accuracy (%) on {dataset}, mean ± s.e.:", learning_curve_table(curves)))
     ours = {method: accuracy_at(c, compare_at) for method, c in curves.items()}
     result.tables.append(

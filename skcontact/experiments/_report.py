@@ -30,6 +30,8 @@ class ExperimentResult:
         Paths of the PNG figures written.
     seconds : float
         Wall-clock time of the experiment.
+    dataset : str, default=""
+        One line: what the dataset is and why the numbers may differ from the paper's.
     """
 
     name: str
@@ -38,10 +40,13 @@ class ExperimentResult:
     data: dict = field(default_factory=dict)
     figures: list = field(default_factory=list)
     seconds: float = 0.0
+    dataset: str = ""
 
     def render(self):
         """Return the printable report of the experiment."""
         lines = [f"=== {self.name} ({self.seconds:.1f} s)"]
+        if self.dataset:
+            lines.append("Dataset: " + self.dataset)
         for title, text in self.tables:
             lines += ["", title, text]
         if self.paper:

@@ -8,7 +8,14 @@ import time
 import numpy as np
 from sklearn.metrics import adjusted_rand_score
 
+from ._common import STAND_IN
 from ._report import ExperimentResult, format_table
+
+#: What the dataset is, and why the numbers may differ from the paper's.
+DATASET = (
+    f"25 make_interactions scenes (simulated tool-object contacts of five interaction "
+    f"types): {STAND_IN}."
+)
 
 PAPER = (
     "25 real scenes (placing, inserting, cutting, wiping, pushing), sigma_p = 3.5 cm: "
@@ -25,6 +32,12 @@ def _mean_between(K, target, names, a, b):
         return float("nan")
     ia, ib = names.index(a), names.index(b)
     return float(K[np.ix_(target == ia, target == ib)].mean())
+
+
+def expected_work(quick):
+    """One line: the size of the work of :func:`run`."""
+    trials = 300 if quick else 1500
+    return f"{len(SETTINGS)} kernel settings x {trials} spectral-clustering trials on 25 scenes"
 
 
 def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_results", progress=None):
@@ -96,7 +109,7 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
             "clusters found": [" | ".join(o["clusters"]) for o in outcome],
         },
     )
-    result = ExperimentResult(name="clustering", paper=PAPER)
+    result = ExperimentResult(name="clustering", paper=PAPER, dataset=DATASET)
     result.tables.append((f"Spectral clustering of {len(target)} make_interactions scenes:", table))
     result.data = {
         "settings": outcome,

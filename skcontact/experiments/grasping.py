@@ -11,7 +11,9 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
 from ._common import (
+    STAND_IN,
     accuracy_at,
+    curve_work,
     curves_data,
     gram_cache_for,
     iso_param_grid,
@@ -19,6 +21,15 @@ from ._common import (
     save_learning_curve_figure,
 )
 from ._report import ExperimentResult, format_table, learning_curve_table
+
+#: (n_samples, folds, resamples, sizes, fix_params_above) of the quick and the full run.
+SETTINGS = {
+    True: (300, 3, 3, [10, 30, 100], None),
+    False: (2000, 5, 25, [10, 20, 30, 50, 100, 150, 200, 500, 1000], 200),
+}
+
+#: What the dataset is, and why the numbers may differ from the paper's.
+DATASET = f"make_grasping grasps (simulated hand and lift outcomes): {STAND_IN}."
 
 PAPER = (
     "2000 simulated Barrett grasps (GraspIt), 5-fold CV, 25 resamples: at 30 training samples "
@@ -135,6 +146,12 @@ def _save_histogram_figure(histograms, grid_p, grid_n, path):
     return path
 
 
+def expected_work(quick):
+    """One line: the size of the work of :func:`run`."""
+    n_samples, folds, resamples, sizes, _ = SETTINGS[bool(quick)]
+    return f"{n_samples} grasps; " + curve_work(4, len(sizes), folds, resamples)
+
+
 def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_results", progress=None):
     """Re-run the grasping experiment on :func:`skcontact.datasets.make_grasping`.
 
@@ -161,13 +178,10 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
     from ._common import PAPER_SIGMA_N, PAPER_SIGMA_P
 
     start = time.perf_counter()
+    n_samples, folds, resamples, sizes, fix_above = SETTINGS[bool(quick)]
     if quick:
-        n_samples, folds, resamples = 300, 3, 3
-        sizes, fix_above = [10, 30, 100], None
         grid_p, grid_n = PAPER_SIGMA_P[::2], PAPER_SIGMA_N[1::2]
     else:
-        n_samples, folds, resamples = 2000, 5, 25
-        sizes, fix_above = [10, 20, 30, 50, 100, 150, 200, 500, 1000], 200
         grid_p, grid_n = PAPER_SIGMA_P, PAPER_SIGMA_N
     data = make_grasping(n_samples=n_samples, random_state=random_state)
     X, y = data.contacts, data.target
@@ -186,7 +200,7 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
             random_state=random_state,
             progress=progress,
         )
-    result = ExperimentResult(name="grasping", paper=PAPER)
+    result = ExperimentResult(name="grasping", paper=PAPER, dataset=DATASET)
     result.tables.append(
         (
             f"Accuracy (%) on make_grasping ({n_samples} grasps, {np.mean(y) * 100:.0f} % "

@@ -10,9 +10,17 @@ from sklearn.pipeline import make_pipeline
 from ._common import (
     PAPER_SIGMA_N,
     PAPER_SIGMA_P,
+    STAND_IN,
+    curve_work,
     learning_curve_result,
     run_learning_curves,
 )
+
+#: (sizes, folds, resamples) of the quick and the full run.
+SETTINGS = {True: ([10, 40], 3, 3), False: ([10, 20, 30, 40, 54], 10, 25)}
+
+#: What the dataset is, and why the numbers may differ from the paper's.
+DATASET = f"60 make_lifting lifts (simulated grasps and lifts): {STAND_IN}."
 
 PAPER = (
     "60 real lifts, 10-fold CV: Obj-PosNorm 89.3 % vs Obj-Pos 82.7 % at 40 training samples; "
@@ -43,6 +51,12 @@ def conditions(contacts):
     }
 
 
+def expected_work(quick):
+    """One line: the size of the work of :func:`run`."""
+    sizes, folds, resamples = SETTINGS[bool(quick)]
+    return curve_work(4, len(sizes), folds, resamples)
+
+
 def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_results", progress=None):
     """Re-run the lifting experiment on :func:`skcontact.datasets.make_lifting`.
 
@@ -70,11 +84,10 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
     start = time.perf_counter()
     data = make_lifting(n_samples=60, random_state=random_state)
     y = data.target
+    sizes, folds, resamples = SETTINGS[bool(quick)]
     if quick:
-        sizes, folds, resamples = [10, 40], 3, 3
         grid_p, grid_n = PAPER_SIGMA_P[1::2], PAPER_SIGMA_N[1::2]
     else:
-        sizes, folds, resamples = [10, 20, 30, 40, 54], 10, 25
         grid_p, grid_n = PAPER_SIGMA_P, PAPER_SIGMA_N
     methods = {}
     for name, X in conditions(data.contacts).items():
@@ -103,6 +116,7 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
         curves,
         seconds,
         dataset="make_lifting",
+        dataset_line=DATASET,
         paper=PAPER,
         compare_at=40,
         paper_at="Obj-PosNorm 89.3 %, Obj-Pos 82.7 %",

@@ -7,11 +7,17 @@ import time
 from sklearn.model_selection import StratifiedKFold
 from sklearn.pipeline import make_pipeline
 
-from ._common import learning_curve_result, run_learning_curves
+from ._common import STAND_IN, curve_work, learning_curve_result, run_learning_curves
 
 #: The stacking grids of the paper (Section 3.3.1): zero included, positions in metres.
 STACKING_SIGMA_P = (0.0, 0.005, 0.01, 0.025, 0.05, 0.10)
 STACKING_SIGMA_N = (0.0, 0.05, 0.1, 0.25, 0.5, 1.0)
+
+#: (sizes, folds, resamples) of the quick and the full run.
+SETTINGS = {True: ([10, 30], 3, 3), False: ([5, 10, 20, 30, 40, 54], 10, 25)}
+
+#: What the dataset is, and why the numbers may differ from the paper's.
+DATASET = f"60 make_stacking scenes (simulated block placements, statics-labelled): {STAND_IN}."
 
 PAPER = (
     "60 real scenes, 10-fold CV: ARD > ISO > Zero at every size (Fig. 12); 97.5 % accuracy "
@@ -45,6 +51,12 @@ def _methods(X, klr_c):
     }
 
 
+def expected_work(quick):
+    """One line: the size of the work of :func:`run`."""
+    sizes, folds, resamples = SETTINGS[bool(quick)]
+    return curve_work(3, len(sizes), folds, resamples)
+
+
 def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_results", progress=None):
     """Re-run the stacking experiment on :func:`skcontact.datasets.make_stacking`.
 
@@ -74,10 +86,7 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
     aligner = ContactFrameAligner(frame="axis", origin="metadata", axis="metadata")
     X = aligner.fit_transform(data.contacts)
     y = data.target
-    if quick:
-        sizes, folds, resamples = [10, 30], 3, 3
-    else:
-        sizes, folds, resamples = [5, 10, 20, 30, 40, 54], 10, 25
+    sizes, folds, resamples = SETTINGS[bool(quick)]
     cv = StratifiedKFold(folds, shuffle=True, random_state=random_state)
     curves, seconds = run_learning_curves(
         _methods(X, klr_c=10.0),
@@ -96,6 +105,7 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
         curves,
         seconds,
         dataset="make_stacking",
+        dataset_line=DATASET,
         paper=PAPER,
         compare_at=30,
         paper_at="97.5 % (ARD)",

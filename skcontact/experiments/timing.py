@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from ._common import PAPER_SIGMA_N, PAPER_SIGMA_P
+from ._common import PAPER_SIGMA_N, PAPER_SIGMA_P, STAND_IN
 from ._report import ExperimentResult, format_table
 
 PAPER_SECONDS = {
@@ -15,6 +15,9 @@ PAPER_SECONDS = {
     "Exp chi2": (0.050, 0.142),
     "BoF": (0.029, 0.056),
 }
+#: What the dataset is, and why the numbers may differ from the paper's.
+DATASET = f"make_grasping grasps (simulated hand): {STAND_IN}; timings also depend on this machine."
+
 PAPER = (
     "Matlab, 1.8 GHz Core i7, mean over the 36 grid settings; 64 / 128 samples: "
     + ", ".join(f"{k} {a} s / {b} s" for k, (a, b) in PAPER_SECONDS.items())
@@ -45,6 +48,12 @@ def _time_representations(X, dictionary, settings):
                     ExpChi2Kernel(gamma=2.0).fit_transform(features)
             timers[name].append(time.perf_counter() - t0)
     return {name: float(np.mean(t)) for name, t in timers.items()}
+
+
+def expected_work(quick):
+    """One line: the size of the work of :func:`run`."""
+    sizes = "64 and 128" if quick else "64, 128 (36 settings) and 2000 (3 settings)"
+    return f"4 representations timed on {sizes} grasps"
 
 
 def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_results", progress=None):
@@ -90,7 +99,7 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
     columns["speed-up at 128"] = [
         f"{PAPER_SECONDS[k][1] / measured[128][k]:.0f}x" for k in PAPER_SECONDS
     ]
-    result = ExperimentResult(name="timing", paper=PAPER)
+    result = ExperimentResult(name="timing", paper=PAPER, dataset=DATASET)
     result.tables.append(
         (
             "Seconds to compute all kernel / feature values (mean over the 36 settings"

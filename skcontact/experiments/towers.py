@@ -20,12 +20,18 @@ from sklearn.utils import check_random_state
 from sklearn.utils._param_validation import Interval, validate_params
 
 from .._geometry import Block, add_noise, arch, box, cylinder, l_block, triangular_prism
-from .._progress import make_progress
+from .._progress import make_progress, progress_label
 from .._towers import _check_blocks, drop_block, top_surface_cloud, tower_is_stable
 from ..placement import PlacementSearch
+from ._common import STAND_IN
 from ._report import ExperimentResult, format_table
 
 __all__ = ["TOWER_SEQUENCES", "TowerResult", "build_towers", "run", "toy_blocks"]
+
+#: What the dataset is, and why the numbers may differ from the paper's.
+DATASET = (
+    f"classifier trained on 60 make_stacking scenes, towers of simulated toy blocks: {STAND_IN}."
+)
 
 PAPER = (
     "classifier trained on the 60 stacking scenes, Sigma0 = 0; five towers of five blocks: "
@@ -242,9 +248,10 @@ def build_towers(
     bar = make_progress(progress, total, desc="towers")
     towers, records = [], []
     n_placed = 0
-    for seq in seqs:
+    for t, seq in enumerate(seqs):
         standing, recs = [], []
-        for block in seq:
+        for k, block in enumerate(seq):
+            bar.describe(f"tower {t + 1}/{len(seqs)}, block {k + 1} ({block.name})")
             scene = top_surface_cloud(
                 [board, *standing],
                 spacing=point_spacing,
@@ -351,6 +358,17 @@ def _tower_table(result):
     )
 
 
+def expected_work(quick):
+    """One line: the size of the work of :func:`run`."""
+    n = sum(len(s) for s in TOWER_SEQUENCES)
+    if quick:
+        return f"1 build of {n} placement searches (Zero classifier)"
+    return (
+        f"a 5-fold ISO grid search, then 2 classifiers x 5 seeds x {n} = {10 * n} placement "
+        "searches"
+    )
+
+
 def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_results", progress=None):
     """Build the paper's five block towers with a placement search on simulated blocks.
 
@@ -396,7 +414,7 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
         classifiers["ISO"] = _iso_classifier(X, y, n_jobs, random_state)
     seeds = [random_state] if quick else [random_state + k for k in range(5)]
 
-    result = ExperimentResult(name="towers", paper=PAPER)
+    result = ExperimentResult(name="towers", paper=PAPER, dataset=DATASET)
     counts, runs = {}, {}
     first = None
     for name, (clf, _) in classifiers.items():
@@ -404,7 +422,8 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
         counts[name] = []
         runs[name] = []
         for seed in seeds:
-            res = build_towers(search, random_state=seed, progress=progress)
+            with progress_label(f"{name} classifier", f"seed {seed}"):
+                res = build_towers(search, random_state=seed, progress=progress)
             counts[name].append(res.n_placed)
             runs[name].append(
                 {"seed": seed, "n_placed": res.n_placed, "records": _records_data(res)}
