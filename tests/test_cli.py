@@ -31,6 +31,8 @@ def test_reproduce_writes_json_and_figures(name, tmp_path, capsys):
     assert main(["reproduce", name, "--quick", "--output", str(out), "--no-progress"]) == 0
     printed = capsys.readouterr().out
     assert f"=== {name}" in printed and "Paper reports:" in printed
+    assert printed.count("Dataset: ") == 2  # in the header at the start and in the report
+    assert "may differ from the paper's" in printed
     data = json.loads((out / f"{name}.json").read_text())
     assert data["experiment"] == name and data["seconds"] > 0
     pngs = sorted(p.name for p in out.glob("*.png"))
@@ -66,3 +68,131 @@ def test_python_dash_m_entry_point(tmp_path):
         check=True,
     )
     assert "--quick" in proc.stdout and "--n-jobs" in proc.stdout
+
+
+# ------------------------------------------------ arguments are checked before any work
+def _no_work(*args, **kwargs):
+    raise AssertionError("an experiment ran although the arguments were invalid")
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--random-state", "-1"], "argument --random-state: must be between 0 and"),
+        (["--random-state", str(2**32)], "argument --random-state: must be between 0 and"),
+        (["--random-state", "seven"], "argument --random-state: must be an integer"),
+        (["--n-jobs", "0"], "argument --n-jobs: must be a positive number"),
+        (["--quik"], "unrecognized arguments: --quik"),
+        (["--output", "/proc/nope"], "argument --output: cannot create /proc/nope"),
+    ],
+)
+def test_bad_arguments_fail_at_once_with_one_line_and_subcommand_usage(
+    extra, message, monkeypatch, capsys
+):
+    monkeypatch.setattr("skcontact.cli.run_experiment", _no_work)
+    with pytest.raises(SystemExit) as info:
+        main(["reproduce", "clustering", "--quick", *extra])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("usage: skcontact reproduce")
+    errors = [line for line in err.splitlines() if "error:" in line]
+    assert len(errors) == 1 and errors[0].startswith("skcontact reproduce: error: ")
+    assert message in errors[0]
+    assert "Traceback" not in err
+
+
+def test_existing_file_as_output_is_rejected(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr("skcontact.cli.run_experiment", _no_work)
+    target = tmp_path / "results.txt"
+    target.write_text("not a folder")
+    for output in (target, target / "sub"):
+        with pytest.raises(SystemExit) as info:
+            main(["reproduce", "towers", "--output", str(output)])
+        assert info.value.code == 2
+        err = capsys.readouterr().err
+        assert "argument --output:" in err and "is not a folder" in err
+    assert target.read_text() == "not a folder"
+
+
+def test_unwritable_output_folder_is_rejected(tmp_path, monkeypatch, capsys):
+    import os
+
+    if os.geteuid() == 0:
+        locked = "/proc/sys"  # root may write anywhere else
+    else:
+        locked = tmp_path / "locked"
+        locked.mkdir(mode=0o500)
+    monkeypatch.setattr("skcontact.cli.run_experiment", _no_work)
+    with pytest.raises(SystemExit) as info:
+        main(["reproduce", "towers", "--output", str(locked)])
+    assert info.value.code == 2
+    assert "argument --output: cannot write to" in capsys.readouterr().err
+
+
+def test_new_nested_output_folder_is_accepted(tmp_path, monkeypatch, capsys):
+    from skcontact.experiments import ExperimentResult
+
+    calls = []
+
+    def fake(name, **options):
+        # The header (dataset and expected work) is printed before the experiment runs.
+        printed = capsys.readouterr().out
+        assert printed.startswith(f"=== {name}: starting (quick), expected work: ")
+        assert "Dataset: " in printed and "stand-ins for the paper's unpublished" in printed
+        calls.append((name, options))
+        return ExperimentResult(name=name, seconds=1.0)
+
+    monkeypatch.setattr("skcontact.cli.run_experiment", fake)
+    out = tmp_path / "a" / "b"
+    assert main(["reproduce", "stacking", "--quick", "--output", str(out)]) == 0
+    assert calls == [
+        (
+            "stacking",
+            {
+                "quick": True,
+                "n_jobs": 1,
+                "random_state": 0,
+                "output_dir": str(out),
+                "progress": True,
+            },
+        )
+    ]
+    assert (out / "stacking.json").exists()
+
+
+def test_version(capsys):
+    from skcontact import __version__
+
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0
+    assert capsys.readouterr().out.strip() == f"skcontact {__version__}"
+
+
+def test_bad_output_from_a_shell_fails_without_traceback():
+    proc = subprocess.run(
+        [sys.executable, "-m", "skcontact", "reproduce", "stacking", "--output", "/proc/nope"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert proc.stderr.strip().splitlines()[-1].startswith("skcontact reproduce: error: ")
+    assert proc.stdout == ""
+
+
+@pytest.mark.parametrize("name", sorted(EXPERIMENTS))
+def test_every_experiment_states_its_dataset_and_work(name):
+    from importlib import import_module
+
+    from skcontact.experiments import experiment_header
+
+    module = import_module(EXPERIMENTS[name])
+    assert "stand-ins for the paper's unpublished robot data" in module.DATASET
+    assert "\n" not in module.DATASET
+    for quick in (True, False):
+        first, second = experiment_header(name, quick=quick).splitlines()
+        assert first.startswith(f"=== {name}: starting") and "expected work: " in first
+        assert second == f"Dataset: {module.DATASET}"
+    assert module.expected_work(True) != module.expected_work(False)

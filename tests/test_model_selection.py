@@ -527,7 +527,7 @@ def test_progress_callable_and_text_fallback(monkeypatch, capsys):
         LogisticRegression(), X, y, train_sizes=[5], n_resamples=2, cv=2, progress=True
     )
     err = capsys.readouterr().err
-    assert "learning curve: 4/4 (100%)" in err
+    assert "learning curve: 4/4 (100%) [size 5, fold " in err
 
 
 def test_groups_reach_the_outer_splitter():
