@@ -24,13 +24,9 @@ from skcontact._towers import (
     top_surface_cloud,
     tower_is_stable,
 )
-from skcontact.placement import (
-    TOWER_SEQUENCES,
-    PlacementSearch,
-    build_towers,
-    plot_towers,
-    toy_blocks,
-)
+from skcontact.experiments.towers import TOWER_SEQUENCES, build_towers, toy_blocks
+from skcontact.placement import PlacementSearch
+from skcontact.plotting import plot_towers
 
 
 class SupportOracle:
