@@ -7,6 +7,7 @@ Contact Distributions for Robot Manipulation Tasks" (Autonomous Robots, 2018).
 from ._contact_sets import ContactSets
 from .cluster import SpectralContactClustering
 from .extraction import PointCloudContactExtractor, TactileContactExtractor
+from .features import ContactSummaryFeatures
 from .frames import ContactFrameAligner
 from .kernel_approximation import ContactNystroem
 from .kernels import (
@@ -27,6 +28,7 @@ __all__ = [
     "ContactFrameAligner",
     "ContactNystroem",
     "ContactSets",
+    "ContactSummaryFeatures",
     "ExpChi2Kernel",
     "KernelLogisticRegression",
     "MultiChannelContactSets",
