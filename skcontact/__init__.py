@@ -5,6 +5,7 @@ Contact Distributions for Robot Manipulation Tasks" (Autonomous Robots, 2018).
 """
 
 from ._contact_sets import ContactSets
+from .classifier import ContactClassifierCV
 from .cluster import SpectralContactClustering
 from .extraction import PointCloudContactExtractor, TactileContactExtractor
 from .features import ContactSummaryFeatures
@@ -25,6 +26,7 @@ __version__ = "0.1.0.dev0"
 __all__ = [
     "BagOfContacts",
     "BhattacharyyaKernel",
+    "ContactClassifierCV",
     "ContactFrameAligner",
     "ContactNystroem",
     "ContactSets",

@@ -1,0 +1,584 @@
+"""The recommended classifier for contact sets: representation, frame and grid by inner CV."""
+
+from __future__ import annotations
+
+import numbers
+from typing import ClassVar
+
+import numpy as np
+from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context, clone
+from sklearn.model_selection import GridSearchCV, StratifiedKFold
+from sklearn.pipeline import Pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import check_is_fitted, column_or_1d
+
+from ._contact_sets import check_contact_sets
+from ._estimator import CachedParamNamesMixin
+from .features import ContactSummaryFeatures
+from .frames import ContactFrameAligner
+from .kernels import (
+    BhattacharyyaKernel,
+    ContactCountKernel,
+    ContactMomentsKernel,
+    ProductKernel,
+)
+from .linear_model import KernelLogisticRegression
+
+__all__ = ["ContactClassifierCV"]
+
+#: The candidate representations, in the order they are searched (ties go to the first).
+REPRESENTATIONS = (
+    "bhattacharyya",
+    "bhattacharyya_moments",
+    "bhattacharyya_count",
+    "summary",
+)
+#: Frames ``frames="auto"`` may offer, with the metadata each needs.
+_FRAME_KEYS = {
+    "given": (),
+    "full": ("origin", "rotation"),
+    "axis": ("origin", "axis"),
+    "object": ("object_origin", "axis"),
+}
+#: Multiples of the data's contact spread searched for sigma_p.
+_SIGMA_P_FACTORS = {"bhattacharyya": (0.25, 0.75, 2.0), "product": (0.5, 2.0)}
+#: Grids of the dimensionless parameters (normals are unit vectors, the moments standardised).
+_SIGMA_N = {"bhattacharyya": (0.1, 0.3, 1.0), "product": (0.1, 0.5)}
+_GAMMA = {
+    "bhattacharyya_moments": (0.3, 1.0, 3.0),
+    "bhattacharyya_count": (0.5, 2.0, 8.0),
+    "summary": (0.3, 1.0, 3.0),
+}
+_C = {"kernel": (10.0, 1000.0), "summary": (1.0, 10.0, 100.0, 1000.0)}
+#: Contact spread used when no set has two contacts to measure it from (metres).
+_DEFAULT_SPREAD = 0.02
+
+
+def _frame_aligner(frame):
+    """The transformer of a frame candidate, or None for contacts as given."""
+    if not isinstance(frame, str):
+        return clone(frame)
+    if frame == "given":
+        return None
+    if frame == "full":
+        return ContactFrameAligner(frame="full", origin="metadata", rotation="metadata")
+    if frame == "axis":
+        return ContactFrameAligner(frame="axis", origin="metadata", axis="metadata")
+    if frame == "object":
+        return ContactFrameAligner(
+            frame="axis", origin="metadata", axis="metadata", origin_key="object_origin"
+        )
+    raise ValueError(
+        f"Unknown frame {frame!r}: use one of {sorted(_FRAME_KEYS)} or a ContactFrameAligner."
+    )
+
+
+class _Candidate(ClassifierMixin, CachedParamNamesMixin, BaseEstimator):
+    """One candidate of the search: frame + representation + kernel logistic regression.
+
+    Its parameters are plain scalars, so the search's ``cv_results_`` is readable and every
+    setting is a fresh pipeline whose set kernels share their Gram matrices across the inner
+    folds through the kernel cache (the folds are views of one dataset).
+    """
+
+    def __init__(
+        self,
+        frame="given",
+        representation="bhattacharyya",
+        sigma_p=0.01,
+        sigma_n=0.1,
+        gamma=1.0,
+        C=10.0,
+    ):
+        self.frame = frame
+        self.representation = representation
+        self.sigma_p = sigma_p
+        self.sigma_n = sigma_n
+        self.gamma = gamma
+        self.C = C
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.input_tags.two_d_array = False
+        tags.input_tags.three_d_array = True
+        return tags
+
+    def build(self):
+        """The unfitted pipeline this candidate stands for."""
+        rep = self.representation
+        steps = []
+        aligner = _frame_aligner(self.frame)
+        if aligner is not None:
+            steps.append(("frame", aligner))
+        if rep == "summary":
+            steps += [
+                ("features", ContactSummaryFeatures()),
+                ("scale", StandardScaler()),
+            ]
+            # gamma per standardised feature, as in ContactMomentsKernel: divided by the
+            # number of features when the model is fitted (see fit)
+            clf = KernelLogisticRegression(C=self.C, kernel="rbf")
+        else:
+            bhat = BhattacharyyaKernel(sigma_p=self.sigma_p, sigma_n=self.sigma_n)
+            if rep == "bhattacharyya":
+                kernel = bhat
+            elif rep == "bhattacharyya_moments":
+                kernel = ProductKernel(bhat, ContactMomentsKernel(gamma=self.gamma))
+            elif rep == "bhattacharyya_count":
+                kernel = ProductKernel(bhat, ContactCountKernel(gamma=self.gamma))
+            else:
+                raise ValueError(
+                    f"Unknown representation {rep!r}: use one of {list(REPRESENTATIONS)}."
+                )
+            steps.append(("kernel", kernel))
+            clf = KernelLogisticRegression(C=self.C, kernel="precomputed")
+        steps.append(("clf", clf))
+        return Pipeline(steps)
+
+    def fit(self, X, y):
+        X = check_contact_sets(X)
+        model = self.build()
+        if self.representation == "summary":
+            n_out = len(ContactSummaryFeatures().fit(X).get_feature_names_out())
+            model.set_params(clf__kernel_params={"gamma": float(self.gamma) / n_out})
+        self.model_ = model.fit(X, y)
+        self.classes_ = self.model_.classes_
+        return self
+
+    def decision_function(self, X):
+        return self.model_.decision_function(X)
+
+    def predict(self, X):
+        return self.model_.predict(X)
+
+    def predict_proba(self, X):
+        return self.model_.predict_proba(X)
+
+
+def contact_spread(X, n_position_dims=3):
+    """Typical spread of the contact positions within one set (metres).
+
+    The median over the sets with at least two contacts of ``sqrt(mean_k var_k)``, the
+    root-mean variance of the position coordinates of the set's contacts; it does not
+    depend on the frame (a rigid motion of a set leaves it unchanged).
+
+    Parameters
+    ----------
+    X : ContactSets, list of (n_i, d) arrays, or NaN-padded (n_samples, max_n, d) array
+        Contact sets.
+    n_position_dims : int, default=3
+        Number of leading position columns (all columns when ``d`` is smaller).
+
+    Returns
+    -------
+    spread : float
+        The median spread; 0.02 (2 cm) when no set has two contacts or all spreads are 0.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcontact.classifier import contact_spread
+    >>> contact_spread([np.array([[0.0, 0, 0], [0.06, 0, 0]])])
+    0.01732...
+    """
+    X = check_contact_sets(X)
+    k = min(n_position_dims, X.n_features)
+    spreads = [np.sqrt(x[:, :k].var(axis=0).mean()) for x in X if len(x) >= 2]
+    spreads = [s for s in spreads if s > 0]
+    if not spreads:
+        return _DEFAULT_SPREAD
+    return float(np.median(spreads))
+
+
+def default_param_grid(representation, spread, n_features):
+    """The documented default grid of one representation, scaled to the data.
+
+    Parameters
+    ----------
+    representation : str
+        One of ``"bhattacharyya"``, ``"bhattacharyya_moments"``, ``"bhattacharyya_count"``,
+        ``"summary"``.
+    spread : float
+        Typical within-set spread of the contact positions (:func:`contact_spread`).
+    n_features : int
+        Number of features per contact ``d``; with ``d <= 3`` there are no normal
+        dimensions and ``sigma_n`` is not searched.
+
+    Returns
+    -------
+    grid : dict of str to list
+        Values of ``sigma_p``, ``sigma_n``, ``gamma`` and ``C`` as applicable.
+
+    Examples
+    --------
+    >>> from skcontact.classifier import default_param_grid
+    >>> default_param_grid("bhattacharyya_count", 0.02, 6)["sigma_p"]
+    [0.01, 0.04]
+    """
+    if representation not in REPRESENTATIONS:
+        raise ValueError(
+            f"Unknown representation {representation!r}: use one of {list(REPRESENTATIONS)}."
+        )
+    if representation == "summary":
+        return {"gamma": list(_GAMMA["summary"]), "C": list(_C["summary"])}
+    key = "bhattacharyya" if representation == "bhattacharyya" else "product"
+    grid = {
+        "sigma_p": [float(spread * f) for f in _SIGMA_P_FACTORS[key]],
+        "sigma_n": list(_SIGMA_N[key]) if n_features > 3 else [0.1],
+    }
+    if representation != "bhattacharyya":
+        grid["gamma"] = list(_GAMMA[representation])
+    grid["C"] = list(_C["kernel"])
+    return grid
+
+
+class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator):
+    """Classifier of contact sets that chooses its representation, frame and grid by CV.
+
+    ``fit(X, y)`` runs one cross-validated search *on the training data only* over
+
+    - the **representation**: the Bhattacharyya kernel (``"bhattacharyya"``), its products
+      with :class:`~skcontact.kernels.ContactMomentsKernel` (``"bhattacharyya_moments"``) and
+      :class:`~skcontact.kernels.ContactCountKernel` (``"bhattacharyya_count"``), each with
+      :class:`~skcontact.linear_model.KernelLogisticRegression`, and the simple baseline
+      (``"summary"``: :class:`~skcontact.ContactSummaryFeatures`, standardised, with an RBF
+      kernel logistic regression);
+    - the **frame**, where the metadata of ``X`` allows it (see ``frames``);
+    - the **hyperparameters**, on default grids scaled to the data (see Notes),
+
+    then refits the best candidate on all of ``X``. Every candidate's Gram matrix is computed
+    once per setting and sliced for the inner folds (the kernel cache), so the search costs
+    about one Gram matrix per setting. Ties go to the first candidate in the order above.
+
+    Parameters
+    ----------
+    representations : sequence of str, default=("bhattacharyya", "bhattacharyya_moments", \
+"bhattacharyya_count", "summary")
+        The candidate representations.
+    frames : "auto" or sequence of (str or ContactFrameAligner), default="auto"
+        The candidate frames. ``"given"``: the contacts as passed; ``"full"``: the full pose
+        from metadata ``origin`` and ``rotation`` (e.g. the hand frame); ``"axis"``: the
+        interaction frame from metadata ``origin`` and ``axis`` (paper Section 2.2);
+        ``"object"``: the interaction frame from metadata ``object_origin`` and ``axis``; or
+        any :class:`~skcontact.ContactFrameAligner`. ``"auto"``: ``"given"`` plus every
+        named frame whose metadata ``X`` carries (only for ``d`` in 3, 6, 9, the layouts the
+        aligner knows), where ``"object"`` replaces ``"axis"`` when both are possible (an
+        ``object_origin`` entry says which origin the interaction frame is meant for, as in
+        :func:`~skcontact.datasets.make_lifting`, whose ``origin`` is the hand's). No other
+        metadata is ever read.
+    param_grid : dict of str to dict, default=None
+        Per representation, a grid replacing its default, e.g.
+        ``{"bhattacharyya": {"sigma_p": [0.01, 0.05], "sigma_n": [0.3], "C": [100.0]}}``
+        (keys ``sigma_p``, ``sigma_n``, ``gamma``, ``C``; ``gamma`` of ``"summary"`` is per
+        standardised feature).
+    search : {"grid", "halving"}, default="grid"
+        Exhaustive search (:class:`~sklearn.model_selection.GridSearchCV`), or successive
+        halving over training-set size
+        (:class:`~sklearn.model_selection.HalvingGridSearchCV`, ``factor=3``), several times
+        cheaper for large ``n`` (a few hundred sets and more).
+    cv : int or cross-validation generator, default=3
+        Inner cross-validation. An int ``k`` gives ``StratifiedKFold(min(k, c),
+        shuffle=True)`` with ``c`` the smallest class count.
+    scoring : str or callable, default=None
+        Selection score (None: accuracy).
+    n_jobs : int, default=None
+        Parallel candidates (joblib). The kernel cache is per process, so ``None`` (serial)
+        is usually fastest for small ``n``.
+    random_state : int, RandomState instance or None, default=None
+        Shuffling of the inner folds and the subsamples of ``search="halving"``.
+
+    Attributes
+    ----------
+    best_params_ : dict
+        The selected ``frame``, ``representation`` and hyperparameters.
+    best_score_ : float
+        Mean inner cross-validation score of the selected candidate.
+    best_estimator_ : sklearn.pipeline.Pipeline
+        The selected pipeline (frame aligner if any, kernel or features, classifier), refitted
+        on all of ``X``.
+    cv_results_ : dict of ndarray
+        The search's ``cv_results_`` (columns ``param_frame``, ``param_representation``,
+        ``param_sigma_p``, ...).
+    search_ : GridSearchCV or HalvingGridSearchCV
+        The fitted search.
+    contact_spread_ : float
+        The within-set spread of the training contacts the default grids were scaled by.
+    frames_ : list
+        The candidate frames searched.
+    classes_ : ndarray
+        Class labels.
+    n_features_in_ : int
+        Number of features per contact ``d``.
+
+    See Also
+    --------
+    skcontact.model_selection.contact_learning_curve : Score it with the paper's protocol.
+
+    Notes
+    -----
+    **Default grids** (:func:`skcontact.classifier.default_param_grid`), with ``s`` the
+    median within-set spread of the contact positions of the training data
+    (:func:`skcontact.classifier.contact_spread`, metres):
+
+    - ``"bhattacharyya"``: ``sigma_p`` in ``s x {0.25, 0.75, 2}``, ``sigma_n`` in
+      ``{0.1, 0.3, 1}``, ``C`` in ``{10, 1000}`` (18 settings);
+    - the two products: ``sigma_p`` in ``s x {0.5, 2}``, ``sigma_n`` in ``{0.1, 0.5}``,
+      ``gamma`` in ``{0.3, 1, 3}`` (moments) or ``{0.5, 2, 8}`` (count), ``C`` in ``{10, 1000}``
+      (24 settings each);
+    - ``"summary"``: ``gamma`` in ``{0.3, 1, 3}`` per standardised feature, ``C`` in
+      ``{1, 10, 100, 1000}`` (12 settings).
+
+    ``sigma_n`` is searched only when the contacts have normal dimensions (``d > 3``). The
+    grid is repeated for every candidate frame. Small grids on purpose: on 30-300 training
+    sets, every extra setting is another chance for the inner search to overfit its folds.
+
+    **Honest selection.** Only ``X``, ``y`` and the frame metadata named above enter the
+    search; the cache shares Gram entries between views of one dataset but never changes a
+    value, so fitting on a view of a larger dataset gives the same model as fitting on a copy.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcontact import ContactClassifierCV
+    >>> rng = np.random.default_rng(0)
+    >>> X = [rng.normal(scale=0.01, size=(n, 3)) for n in [2, 3] * 6 + [6, 7] * 6]
+    >>> y = np.array([0] * 12 + [1] * 12)
+    >>> clf = ContactClassifierCV(representations=["bhattacharyya_count"], random_state=0)
+    >>> clf.fit(X, y).best_params_["representation"]
+    'bhattacharyya_count'
+    >>> clf.predict(X[:2]).tolist(), clf.predict_proba(X[:2]).shape
+    ([0, 0], (2, 2))
+    """
+
+    _parameter_constraints: ClassVar[dict] = {
+        "representations": [list, tuple],
+        "frames": [StrOptions({"auto"}), list, tuple],
+        "param_grid": [dict, None],
+        "search": [StrOptions({"grid", "halving"})],
+        "cv": ["cv_object"],
+        "scoring": [str, callable, None],
+        "n_jobs": [Interval(numbers.Integral, None, None, closed="neither"), None],
+        "random_state": ["random_state"],
+    }
+
+    def __init__(
+        self,
+        representations=REPRESENTATIONS,
+        frames="auto",
+        *,
+        param_grid=None,
+        search="grid",
+        cv=3,
+        scoring=None,
+        n_jobs=None,
+        random_state=None,
+    ):
+        self.representations = representations
+        self.frames = frames
+        self.param_grid = param_grid
+        self.search = search
+        self.cv = cv
+        self.scoring = scoring
+        self.n_jobs = n_jobs
+        self.random_state = random_state
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.input_tags.two_d_array = False
+        tags.input_tags.three_d_array = True
+        return tags
+
+    # ------------------------------------------------------------------ candidates
+    def _candidate_frames(self, X):
+        if isinstance(self.frames, str):
+            if X.n_features not in (3, 6, 9):
+                return ["given"]
+            frames = [
+                name for name, keys in _FRAME_KEYS.items() if all(k in X.metadata for k in keys)
+            ]
+            if "object" in frames and "axis" in frames:
+                # an explicit object origin says which origin the interaction frame is for
+                frames.remove("axis")
+            return frames
+        frames = list(self.frames)
+        if not frames:
+            raise ValueError("frames is empty: pass 'auto' or at least one frame.")
+        for f in frames:
+            if isinstance(f, str):
+                if f not in _FRAME_KEYS:
+                    raise ValueError(
+                        f"Unknown frame {f!r} in frames: use one of {sorted(_FRAME_KEYS)} or "
+                        "a ContactFrameAligner."
+                    )
+                missing = [k for k in _FRAME_KEYS[f] if k not in X.metadata]
+                if missing:
+                    raise ValueError(
+                        f"frames contains {f!r}, which needs metadata {missing} that X lacks "
+                        f"(available: {sorted(X.metadata)}); drop it or use frames='auto'."
+                    )
+            elif not isinstance(f, ContactFrameAligner):
+                raise TypeError(
+                    "frames must hold frame names or ContactFrameAligner instances, got "
+                    f"{type(f).__name__}."
+                )
+        return frames
+
+    def _grids(self, X, frames):
+        reps = list(self.representations)
+        if not reps:
+            raise ValueError("representations is empty: pass at least one representation.")
+        unknown = [r for r in reps if r not in REPRESENTATIONS]
+        if unknown:
+            raise ValueError(
+                f"Unknown representations {unknown}: use names from {list(REPRESENTATIONS)}."
+            )
+        custom = self.param_grid or {}
+        bad = [r for r in custom if r not in reps]
+        if bad:
+            raise ValueError(
+                f"param_grid has entries {bad} that are not in representations {reps}."
+            )
+        grids = []
+        for rep in reps:
+            grid = custom.get(rep) or default_param_grid(rep, self.contact_spread_, X.n_features)
+            extra = set(grid) - {"sigma_p", "sigma_n", "gamma", "C"}
+            if extra:
+                raise ValueError(
+                    f"param_grid[{rep!r}] has unknown keys {sorted(extra)}; use sigma_p, "
+                    "sigma_n, gamma, C."
+                )
+            grids.append(
+                {
+                    "frame": list(frames),
+                    "representation": [rep],
+                    **{k: list(v) for k, v in grid.items()},
+                }
+            )
+        return grids
+
+    def _inner_cv(self, y):
+        if not isinstance(self.cv, numbers.Integral):
+            return self.cv
+        _, counts = np.unique(y, return_counts=True)
+        if counts.min() < 2:
+            raise ValueError(
+                f"The smallest class has {counts.min()} sample(s); the inner cross-validation "
+                "needs at least 2 per class. Pass more training sets."
+            )
+        return StratifiedKFold(
+            n_splits=int(min(self.cv, counts.min())),
+            shuffle=True,
+            random_state=self.random_state,
+        )
+
+    # ------------------------------------------------------------------ API
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, X, y):
+        """Select the representation, frame and hyperparameters by CV, then refit.
+
+        Parameters
+        ----------
+        X : ContactSets, list of (n_i, d) arrays, or NaN-padded (n_samples, max_n, d) array
+            Training contact sets (with frame metadata, if any, on a ``ContactSets``).
+        y : array-like of shape (n_samples,)
+            Class labels.
+
+        Returns
+        -------
+        self : ContactClassifierCV
+            The fitted classifier.
+        """
+        X = check_contact_sets(X, ensure_non_empty=True)
+        y = column_or_1d(y, warn=True)
+        if len(y) != len(X):
+            raise ValueError(f"X has {len(X)} contact sets but y has {len(y)} labels.")
+        check_classification_targets(y)
+        if np.unique(y).size < 2:
+            raise ValueError("y has a single class; a classifier needs at least two.")
+        self.n_features_in_ = X.n_features
+        self.contact_spread_ = contact_spread(X)
+        self.frames_ = self._candidate_frames(X)
+        grids = self._grids(X, self.frames_)
+        common = dict(
+            scoring=self.scoring,
+            cv=self._inner_cv(y),
+            n_jobs=self.n_jobs,
+            refit=True,
+            error_score="raise",
+        )
+        if self.search == "grid":
+            search = GridSearchCV(_Candidate(), grids, **common)
+        else:
+            # imported here: the experimental flag must not run at `import skcontact`
+            from sklearn.experimental import enable_halving_search_cv  # noqa: F401
+            from sklearn.model_selection import HalvingGridSearchCV
+
+            search = HalvingGridSearchCV(
+                _Candidate(), grids, factor=3, random_state=self.random_state, **common
+            )
+        search.fit(X, y)
+        self.search_ = search
+        self.cv_results_ = search.cv_results_
+        best = search.best_params_
+        keep = default_param_grid(best["representation"], 1.0, X.n_features)
+        if self.param_grid and best["representation"] in self.param_grid:
+            keep = self.param_grid[best["representation"]]
+        self.best_params_ = {
+            "frame": best["frame"],
+            "representation": best["representation"],
+            **{k: best[k] for k in ("sigma_p", "sigma_n", "gamma", "C") if k in keep},
+        }
+        self.best_score_ = search.best_score_
+        self.best_estimator_ = search.best_estimator_.model_
+        self.classes_ = self.best_estimator_.classes_
+        return self
+
+    def decision_function(self, X):
+        """Decision function of the selected classifier.
+
+        Parameters
+        ----------
+        X : ContactSets, list of (n_i, d) arrays, or NaN-padded (n_samples, max_n, d) array
+            Contact sets (with the metadata of the selected frame).
+
+        Returns
+        -------
+        scores : ndarray of shape (n_samples,) or (n_samples, n_classes)
+            As returned by the selected :class:`~skcontact.linear_model.KernelLogisticRegression`.
+        """
+        check_is_fitted(self, "best_estimator_")
+        return self.best_estimator_.decision_function(X)
+
+    def predict(self, X):
+        """Predict class labels.
+
+        Parameters
+        ----------
+        X : ContactSets, list of (n_i, d) arrays, or NaN-padded (n_samples, max_n, d) array
+            Contact sets (with the metadata of the selected frame).
+
+        Returns
+        -------
+        labels : ndarray of shape (n_samples,)
+            Predicted labels.
+        """
+        check_is_fitted(self, "best_estimator_")
+        return self.best_estimator_.predict(X)
+
+    def predict_proba(self, X):
+        """Class probabilities.
+
+        Parameters
+        ----------
+        X : ContactSets, list of (n_i, d) arrays, or NaN-padded (n_samples, max_n, d) array
+            Contact sets (with the metadata of the selected frame).
+
+        Returns
+        -------
+        proba : ndarray of shape (n_samples, n_classes)
+            Probabilities in the order of ``classes_``.
+        """
+        check_is_fitted(self, "best_estimator_")
+        return self.best_estimator_.predict_proba(X)
