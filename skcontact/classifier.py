@@ -43,7 +43,7 @@ _FRAME_KEYS = {
     "object": ("object_origin", "axis"),
 }
 #: Multiples of the data's contact spread searched for sigma_p.
-_SIGMA_P_FACTORS = {"bhattacharyya": (0.25, 0.75, 2.0), "product": (0.5, 2.0)}
+_SIGMA_P_FACTORS = {"bhattacharyya": (0.5, 1.5, 4.0), "product": (1.0, 3.0)}
 #: Grids of the dimensionless parameters (normals are unit vectors, the moments standardised).
 _SIGMA_N = {"bhattacharyya": (0.1, 0.3, 1.0), "product": (0.1, 0.5)}
 _GAMMA = {
@@ -215,7 +215,7 @@ def default_param_grid(representation, spread, n_features):
     --------
     >>> from skcontact.classifier import default_param_grid
     >>> default_param_grid("bhattacharyya_count", 0.02, 6)["sigma_p"]
-    [0.01, 0.04]
+    [0.02, 0.06]
     """
     if representation not in REPRESENTATIONS:
         raise ValueError(
@@ -272,7 +272,7 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         Per representation, a grid replacing its default, e.g.
         ``{"bhattacharyya": {"sigma_p": [0.01, 0.05], "sigma_n": [0.3], "C": [100.0]}}``
         (keys ``sigma_p``, ``sigma_n``, ``gamma``, ``C``; ``gamma`` of ``"summary"`` is per
-        standardised feature).
+        standardised feature). Entries for representations not searched are ignored.
     search : {"grid", "halving"}, default="grid"
         Exhaustive search (:class:`~sklearn.model_selection.GridSearchCV`), or successive
         halving over training-set size
@@ -322,9 +322,9 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
     median within-set spread of the contact positions of the training data
     (:func:`skcontact.classifier.contact_spread`, metres):
 
-    - ``"bhattacharyya"``: ``sigma_p`` in ``s x {0.25, 0.75, 2}``, ``sigma_n`` in
+    - ``"bhattacharyya"``: ``sigma_p`` in ``s x {0.5, 1.5, 4}``, ``sigma_n`` in
       ``{0.1, 0.3, 1}``, ``C`` in ``{10, 1000}`` (18 settings);
-    - the two products: ``sigma_p`` in ``s x {0.5, 2}``, ``sigma_n`` in ``{0.1, 0.5}``,
+    - the two products: ``sigma_p`` in ``s x {1, 3}``, ``sigma_n`` in ``{0.1, 0.5}``,
       ``gamma`` in ``{0.3, 1, 3}`` (moments) or ``{0.5, 2, 8}`` (count), ``C`` in ``{10, 1000}``
       (24 settings each);
     - ``"summary"``: ``gamma`` in ``{0.3, 1, 3}`` per standardised feature, ``C`` in
@@ -435,10 +435,11 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
                 f"Unknown representations {unknown}: use names from {list(REPRESENTATIONS)}."
             )
         custom = self.param_grid or {}
-        bad = [r for r in custom if r not in reps]
+        bad = [r for r in custom if r not in REPRESENTATIONS]
         if bad:
             raise ValueError(
-                f"param_grid has entries {bad} that are not in representations {reps}."
+                f"param_grid has entries {bad} that are not representations; use names from "
+                f"{list(REPRESENTATIONS)}."
             )
         grids = []
         for rep in reps:

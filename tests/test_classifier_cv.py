@@ -1,0 +1,247 @@
+"""ContactClassifierCV: honest selection, planted problems, scikit-learn integration."""
+
+import pickle
+
+import numpy as np
+import pytest
+from sklearn.base import clone
+from sklearn.model_selection import GridSearchCV, StratifiedKFold
+
+from skcontact import ContactClassifierCV, ContactSets
+from skcontact.classifier import contact_spread, default_param_grid
+from skcontact.model_selection import contact_learning_curve
+
+SMALL = {
+    "bhattacharyya": {"sigma_p": [0.005, 0.02], "sigma_n": [0.1, 1.0], "C": [10.0]},
+    "bhattacharyya_count": {"sigma_p": [0.02], "sigma_n": [0.3], "gamma": [2.0], "C": [10.0]},
+    "summary": {"gamma": [1.0], "C": [10.0]},
+}
+REPS = list(SMALL)
+
+
+def _contact(rng, n, normal_spread=0.2):
+    pos = rng.normal(scale=0.02, size=(n, 3))
+    t = rng.normal(scale=normal_spread, size=(n, 2))
+    normals = np.column_stack([t, np.ones(n)])
+    return np.hstack([pos, normals / np.linalg.norm(normals, axis=1, keepdims=True)])
+
+
+def _count_problem(n_samples, seed):
+    """Every set's contacts come from one distribution; only the count tells the class."""
+    rng = np.random.default_rng(seed)
+    y = np.arange(n_samples) % 2
+    sets = [_contact(rng, int(rng.integers(3, 6) if c == 0 else rng.integers(9, 13))) for c in y]
+    return sets, y
+
+
+def _normal_cov_problem(n_samples, seed):
+    """Same counts and mean normal; the class is the spread (covariance) of the normals."""
+    rng = np.random.default_rng(seed)
+    y = np.arange(n_samples) % 2
+    sets = [_contact(rng, 8, normal_spread=0.03 if c == 0 else 0.4) for c in y]
+    return sets, y
+
+
+def test_count_only_problem_picks_a_count_aware_representation():
+    X, y = _count_problem(120, 0)
+    clf = ContactClassifierCV(
+        representations=["bhattacharyya", "bhattacharyya_count"], random_state=0
+    ).fit(X[:60], y[:60])
+    assert clf.best_params_["representation"] == "bhattacharyya_count"
+    res = clf.cv_results_
+    plain = np.array(res["param_representation"]) == "bhattacharyya"
+    assert res["mean_test_score"][plain].max() < clf.best_score_
+    assert np.mean(clf.predict(X[60:]) == y[60:]) >= 0.9
+
+
+def test_normal_covariance_problem_picks_a_representation_that_sees_it():
+    X, y = _normal_cov_problem(120, 1)
+    # the count kernel cannot see the normals and sigma_n = 1 blurs their spread away
+    clf = ContactClassifierCV(
+        representations=["bhattacharyya", "bhattacharyya_count"],
+        param_grid={
+            "bhattacharyya": {"sigma_p": [0.02], "sigma_n": [0.02, 3.0], "C": [10.0]},
+            "bhattacharyya_count": {
+                "sigma_p": [0.02],
+                "sigma_n": [3.0],
+                "gamma": [2.0],
+                "C": [10.0],
+            },
+        },
+        random_state=0,
+    ).fit(X[:60], y[:60])
+    assert clf.best_params_ == {
+        "frame": "given",
+        "representation": "bhattacharyya",
+        "sigma_p": 0.02,
+        "sigma_n": 0.02,
+        "C": 10.0,
+    }
+    assert np.mean(clf.predict(X[60:]) == y[60:]) >= 0.9
+
+
+def test_label_leak_trap_metadata_column_is_never_used():
+    # a metadata column equal to the label (flipped on the test sets) must not be read
+    X, y = _count_problem(80, 2)
+    train, test = np.arange(40), np.arange(40, 80)
+    leak = np.where(np.isin(np.arange(80), train), y, 1 - y).astype(float)
+    trapped = ContactSets.from_list(X, metadata={"label": leak[:, None]})
+    clean = ContactSets.from_list(X)
+    kw = dict(representations=REPS, param_grid=SMALL, random_state=0)
+    a = ContactClassifierCV(**kw).fit(trapped[train], y[train])
+    b = ContactClassifierCV(**kw).fit(clean[train], y[train])
+    assert a.frames_ == ["given"]
+    np.testing.assert_array_equal(
+        a.cv_results_["mean_test_score"], b.cv_results_["mean_test_score"]
+    )
+    np.testing.assert_array_equal(a.predict_proba(trapped[test]), b.predict_proba(clean[test]))
+
+
+def test_selection_sees_only_the_training_rows():
+    # fitting on a view of a larger dataset (whose other rows would share the Gram cache)
+    # gives exactly the model fitted on a fresh copy of the training rows
+    X, y = _count_problem(90, 3)
+    full = ContactSets.from_list(X)
+    rng = np.random.default_rng(0)
+    train = rng.permutation(90)[:45]
+    kw = dict(
+        representations=["bhattacharyya", "bhattacharyya_moments"],
+        param_grid={
+            "bhattacharyya": SMALL["bhattacharyya"],
+            "bhattacharyya_moments": {
+                "sigma_p": [0.02],
+                "sigma_n": [0.3],
+                "gamma": [0.3, 3.0],
+                "C": [10.0],
+            },
+        },
+        random_state=0,
+    )
+    full_gram = ContactClassifierCV(**kw).fit(full, y)  # fills the cache with all rows
+    view = ContactClassifierCV(**kw).fit(full[train], y[train])
+    copy = ContactClassifierCV(**kw).fit([X[i] for i in train], y[train])
+    assert full_gram.best_score_ is not None
+    for key in ("mean_test_score", "split0_test_score", "split1_test_score"):
+        np.testing.assert_array_equal(view.cv_results_[key], copy.cv_results_[key])
+    assert view.best_params_ == copy.best_params_
+    test = np.setdiff1d(np.arange(90), train)
+    np.testing.assert_allclose(
+        view.decision_function(full[test]),
+        copy.decision_function([X[i] for i in test]),
+        rtol=1e-12,
+        atol=1e-12,
+    )
+
+
+def test_frames_from_metadata():
+    rng = np.random.default_rng(4)
+    y = np.arange(40) % 2
+    sets = [_contact(rng, 4 + 4 * c) for c in y]
+    meta = {"origin": rng.normal(size=(40, 3)), "axis": np.tile([0.0, 0.0, -1.0], (40, 1))}
+    X = ContactSets.from_list(sets, metadata=meta)
+    clf = ContactClassifierCV(representations=["summary"], param_grid=SMALL).fit(X, y)
+    assert clf.frames_ == ["given", "axis"]
+    assert set(clf.cv_results_["param_frame"]) == {"given", "axis"}
+    meta["object_origin"] = meta["origin"] + 1.0
+    meta["rotation"] = np.tile(np.eye(3), (40, 1, 1))
+    X2 = ContactSets.from_list(sets, metadata=meta)
+    clf2 = ContactClassifierCV(representations=["summary"], param_grid=SMALL).fit(X2, y)
+    assert clf2.frames_ == ["given", "full", "object"]
+    if clf2.best_params_["frame"] != "given":
+        assert clf2.best_estimator_.steps[0][0] == "frame"
+    with pytest.raises(ValueError, match="needs metadata"):
+        ContactClassifierCV(frames=["full"]).fit(X, y)
+    # d = 4 has no frame layout: contacts as given only
+    X4 = ContactSets.from_list([s[:, :4] for s in sets], metadata=meta)
+    clf4 = ContactClassifierCV(representations=["summary"], param_grid=SMALL).fit(X4, y)
+    assert clf4.frames_ == ["given"]
+
+
+def test_predict_api_matches_best_estimator():
+    X, y = _count_problem(40, 5)
+    labels = np.array(["few", "many"])[y]
+    clf = ContactClassifierCV(representations=REPS, param_grid=SMALL, random_state=0).fit(X, labels)
+    assert clf.classes_.tolist() == ["few", "many"]
+    np.testing.assert_array_equal(clf.predict(X), clf.best_estimator_.predict(X))
+    proba = clf.predict_proba(X)
+    np.testing.assert_allclose(proba.sum(axis=1), 1.0)
+    df = clf.decision_function(X)
+    np.testing.assert_array_equal(clf.predict(X), clf.classes_[(df > 0).astype(int)])
+    assert clf.best_params_["representation"] in REPS
+    assert len(clf.cv_results_["params"]) == 4 + 1 + 1
+
+
+def test_default_grid_is_scaled_to_the_contact_spread():
+    X, _ = _count_problem(20, 6)
+    s = contact_spread(X)
+    assert 0.015 < s < 0.025  # positions drawn with std 2 cm
+    X10 = [x * np.r_[10.0, 10.0, 10.0, 1, 1, 1] for x in X]
+    assert contact_spread(X10) == pytest.approx(10 * s)
+    g = default_param_grid("bhattacharyya", s, 6)
+    assert g["sigma_p"] == [0.5 * s, 1.5 * s, 4.0 * s]
+    assert default_param_grid("bhattacharyya", s, 3)["sigma_n"] == [0.1]
+    assert set(default_param_grid("summary", s, 6)) == {"gamma", "C"}
+
+
+def test_halving_search():
+    X, y = _count_problem(90, 7)
+    clf = ContactClassifierCV(
+        representations=REPS, param_grid=SMALL, search="halving", random_state=0
+    ).fit(X, y)
+    assert clf.search_.n_iterations_ >= 2
+    assert clf.best_params_["representation"] in ("bhattacharyya_count", "summary")
+
+
+def test_clone_pickle_grid_search_and_learning_curve():
+    X, y = _count_problem(60, 8)
+    clf = ContactClassifierCV(representations=REPS, param_grid=SMALL, random_state=0)
+    c = clone(clf)
+    assert c.get_params() == clf.get_params()
+    fitted = clf.fit(X, y)
+    again = pickle.loads(pickle.dumps(fitted))
+    np.testing.assert_array_equal(again.predict_proba(X), fitted.predict_proba(X))
+    gs = GridSearchCV(
+        ContactClassifierCV(param_grid=SMALL, random_state=0),
+        {"representations": [["bhattacharyya"], ["bhattacharyya_count"]]},
+        cv=StratifiedKFold(2, shuffle=True, random_state=0),
+    ).fit(X, y)
+    assert gs.best_params_ == {"representations": ["bhattacharyya_count"]}
+    res = contact_learning_curve(
+        ContactClassifierCV(representations=REPS, param_grid=SMALL, random_state=0),
+        X,
+        y,
+        train_sizes=[20],
+        n_resamples=1,
+        cv=2,
+        random_state=0,
+        progress=False,
+    )
+    assert res.mean_accuracy[0] > 0.7
+
+
+@pytest.mark.parametrize(
+    "params, match",
+    [
+        ({"search": "fast"}, "search"),
+        ({"representations": ["nel"]}, "Unknown representations"),
+        ({"representations": []}, "representations is empty"),
+        ({"frames": ["world"]}, "Unknown frame"),
+        ({"param_grid": {"summary": {"C": [1.0], "beta": [2]}}}, "unknown keys"),
+        ({"param_grid": {"nel": {}}}, "are not representations"),
+        ({"cv": "five"}, "cv"),
+    ],
+)
+def test_rejects_bad_parameters(params, match):
+    X, y = _count_problem(20, 9)
+    with pytest.raises(ValueError, match=match):
+        ContactClassifierCV(**params).fit(X, y)
+
+
+def test_rejects_bad_targets():
+    X, y = _count_problem(20, 9)
+    with pytest.raises(ValueError, match="single class"):
+        ContactClassifierCV().fit(X, np.zeros(20))
+    with pytest.raises(ValueError, match="20 contact sets but y has 19"):
+        ContactClassifierCV().fit(X, y[:19])
+    with pytest.raises(ValueError, match="smallest class has 1"):
+        ContactClassifierCV().fit(X, np.r_[1, np.zeros(19)])
