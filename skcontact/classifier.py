@@ -26,10 +26,10 @@ from .kernels import (
 )
 from .linear_model import KernelLogisticRegression
 
-__all__ = ["ContactClassifierCV"]
+__all__ = ["ContactClassifierCV", "contact_spread", "default_param_grid"]
 
 #: The candidate representations, in the order they are searched (ties go to the first).
-REPRESENTATIONS = (
+_REPRESENTATIONS = (
     "bhattacharyya",
     "bhattacharyya_moments",
     "bhattacharyya_count",
@@ -130,7 +130,7 @@ class _Candidate(ClassifierMixin, CachedParamNamesMixin, BaseEstimator):
                 kernel = ProductKernel(bhat, ContactCountKernel(gamma=self.gamma))
             else:
                 raise ValueError(
-                    f"Unknown representation {rep!r}: use one of {list(REPRESENTATIONS)}."
+                    f"Unknown representation {rep!r}: use one of {list(_REPRESENTATIONS)}."
                 )
             steps.append(("kernel", kernel))
             clf = KernelLogisticRegression(C=self.C, kernel="precomputed")
@@ -217,9 +217,9 @@ def default_param_grid(representation, spread, n_features):
     >>> default_param_grid("bhattacharyya_count", 0.02, 6)["sigma_p"]
     [0.02, 0.06]
     """
-    if representation not in REPRESENTATIONS:
+    if representation not in _REPRESENTATIONS:
         raise ValueError(
-            f"Unknown representation {representation!r}: use one of {list(REPRESENTATIONS)}."
+            f"Unknown representation {representation!r}: use one of {list(_REPRESENTATIONS)}."
         )
     if representation == "summary":
         return {"gamma": list(_GAMMA["summary"]), "C": list(_C["summary"])}
@@ -365,7 +365,7 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
 
     def __init__(
         self,
-        representations=REPRESENTATIONS,
+        representations=_REPRESENTATIONS,
         frames="auto",
         *,
         param_grid=None,
@@ -429,17 +429,17 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         reps = list(self.representations)
         if not reps:
             raise ValueError("representations is empty: pass at least one representation.")
-        unknown = [r for r in reps if r not in REPRESENTATIONS]
+        unknown = [r for r in reps if r not in _REPRESENTATIONS]
         if unknown:
             raise ValueError(
-                f"Unknown representations {unknown}: use names from {list(REPRESENTATIONS)}."
+                f"Unknown representations {unknown}: use names from {list(_REPRESENTATIONS)}."
             )
         custom = self.param_grid or {}
-        bad = [r for r in custom if r not in REPRESENTATIONS]
+        bad = [r for r in custom if r not in _REPRESENTATIONS]
         if bad:
             raise ValueError(
                 f"param_grid has entries {bad} that are not representations; use names from "
-                f"{list(REPRESENTATIONS)}."
+                f"{list(_REPRESENTATIONS)}."
             )
         grids = []
         for rep in reps:
