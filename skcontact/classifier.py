@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numbers
+import warnings
 from typing import ClassVar
 
 import numpy as np
@@ -280,7 +281,10 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         cheaper for large ``n`` (a few hundred sets and more).
     cv : int or cross-validation generator, default=3
         Inner cross-validation. An int ``k`` gives ``StratifiedKFold(min(k, c),
-        shuffle=True)`` with ``c`` the smallest class count.
+        shuffle=True)`` with ``c`` the smallest class count; with ``c = 1`` there is no
+        search: the first representation and frame are fitted at the middle value of each
+        grid, with a warning (``best_score_`` is NaN, ``cv_results_`` empty, ``search_``
+        None).
     scoring : str or callable, default=None
         Selection score (None: accuracy).
     n_jobs : int, default=None
@@ -463,11 +467,6 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         if not isinstance(self.cv, numbers.Integral):
             return self.cv
         _, counts = np.unique(y, return_counts=True)
-        if counts.min() < 2:
-            raise ValueError(
-                f"The smallest class has {counts.min()} sample(s); the inner cross-validation "
-                "needs at least 2 per class. Pass more training sets."
-            )
         return StratifiedKFold(
             n_splits=int(min(self.cv, counts.min())),
             shuffle=True,
@@ -502,6 +501,9 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         self.contact_spread_ = contact_spread(X)
         self.frames_ = self._candidate_frames(X)
         grids = self._grids(X, self.frames_)
+        _, counts = np.unique(y, return_counts=True)
+        if isinstance(self.cv, numbers.Integral) and counts.min() < 2:
+            return self._fit_without_search(X, y, grids[0], counts.min())
         common = dict(
             scoring=self.scoring,
             cv=self._inner_cv(y),
@@ -533,6 +535,32 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         }
         self.best_score_ = search.best_score_
         self.best_estimator_ = search.best_estimator_.model_
+        self.classes_ = self.best_estimator_.classes_
+        return self
+
+    def _fit_without_search(self, X, y, grid, smallest):
+        # A class with a single training set cannot be on both sides of an inner split
+        # (this happens in the paper's protocol at 5-10 drawn sets): fit the first candidate
+        # at the middle of its grid instead of failing.
+        warnings.warn(
+            f"The smallest class has {smallest} training set(s), too few for the inner "
+            "cross-validation; fitting the first representation and frame at the middle of "
+            "its grid without a search.",
+            UserWarning,
+            stacklevel=3,
+        )
+        params = {k: v[len(v) // 2] for k, v in grid.items()}
+        candidate = _Candidate(**params).fit(X, y)
+        self.search_ = None
+        self.cv_results_ = {}
+        keep = ("sigma_p", "sigma_n", "gamma", "C")
+        self.best_params_ = {
+            "frame": params["frame"],
+            "representation": params["representation"],
+            **{k: params[k] for k in keep if k in params},
+        }
+        self.best_score_ = np.nan
+        self.best_estimator_ = candidate.model_
         self.classes_ = self.best_estimator_.classes_
         return self
 

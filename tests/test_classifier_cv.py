@@ -243,5 +243,19 @@ def test_rejects_bad_targets():
         ContactClassifierCV().fit(X, np.zeros(20))
     with pytest.raises(ValueError, match="20 contact sets but y has 19"):
         ContactClassifierCV().fit(X, y[:19])
-    with pytest.raises(ValueError, match="smallest class has 1"):
-        ContactClassifierCV().fit(X, np.r_[1, np.zeros(19)])
+
+
+def test_single_sample_class_fits_the_middle_of_the_first_grid():
+    X, _ = _count_problem(20, 9)
+    y = np.r_[1, np.zeros(19, dtype=int)]
+    with pytest.warns(UserWarning, match="smallest class has 1"):
+        clf = ContactClassifierCV(representations=REPS, param_grid=SMALL).fit(X, y)
+    assert clf.best_params_ == {
+        "frame": "given",
+        "representation": "bhattacharyya",
+        "sigma_p": 0.02,
+        "sigma_n": 1.0,
+        "C": 10.0,
+    }
+    assert np.isnan(clf.best_score_) and clf.search_ is None
+    assert clf.predict(X).shape == (20,)
