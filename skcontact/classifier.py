@@ -278,7 +278,8 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         Exhaustive search (:class:`~sklearn.model_selection.GridSearchCV`), or successive
         halving over training-set size
         (:class:`~sklearn.model_selection.HalvingGridSearchCV`, ``factor=3``), several times
-        cheaper for large ``n`` (a few hundred sets and more).
+        cheaper for large ``n`` (a few hundred sets and more); the exhaustive grid is used
+        when ``X`` is too small for two halving rounds (``n < 6 x n_splits x n_classes``).
     cv : int or cross-validation generator, default=3
         Inner cross-validation. An int ``k`` gives ``StratifiedKFold(min(k, c),
         shuffle=True)`` with ``c`` the smallest class count; with ``c = 1`` there is no
@@ -511,7 +512,12 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
             refit=True,
             error_score="raise",
         )
-        if self.search == "grid":
+        inner = common["cv"]
+        n_splits = inner.get_n_splits() if hasattr(inner, "get_n_splits") else 3
+        # HalvingGridSearchCV starts from 2 * n_splits * n_classes sets and needs at least
+        # two rounds (factor 3) to save anything; below that the exhaustive grid is used
+        too_small = len(X) < 3 * 2 * n_splits * counts.size
+        if self.search == "grid" or too_small:
             search = GridSearchCV(_Candidate(), grids, **common)
         else:
             # imported here: the experimental flag must not run at `import skcontact`

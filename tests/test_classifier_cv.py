@@ -189,6 +189,11 @@ def test_halving_search():
         representations=REPS, param_grid=SMALL, search="halving", random_state=0
     ).fit(X, y)
     assert clf.search_.n_iterations_ >= 2
+    # too few sets for two rounds: the exhaustive grid
+    small = ContactClassifierCV(
+        representations=REPS, param_grid=SMALL, search="halving", random_state=0
+    ).fit(X[:30], y[:30])
+    assert type(small.search_).__name__ == "GridSearchCV"
     assert clf.best_params_["representation"] in ("bhattacharyya_count", "summary")
 
 
