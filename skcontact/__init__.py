@@ -7,8 +7,10 @@ Contact Distributions for Robot Manipulation Tasks" (Autonomous Robots, 2018).
 from . import io  # noqa: F401 -- installs the file formats behind ContactSets.save / load
 from ._contact_sets import ContactSets
 from ._multichannel import MultiChannelContactSets
+from .classifier import ContactClassifierCV
 from .cluster import SpectralContactClustering
 from .extraction import PointCloudContactExtractor, TactileContactExtractor
+from .features import ContactSummaryFeatures
 from .frames import ContactFrameAligner
 from .kernel_approximation import ContactNystroem
 from .kernels import (
@@ -25,9 +27,11 @@ __version__ = "0.1.0.dev0"
 __all__ = [
     "BagOfContacts",
     "BhattacharyyaKernel",
+    "ContactClassifierCV",
     "ContactFrameAligner",
     "ContactNystroem",
     "ContactSets",
+    "ContactSummaryFeatures",
     "ExpChi2Kernel",
     "KernelLogisticRegression",
     "MultiChannelContactSets",
