@@ -10,11 +10,25 @@ from ._base import clear_data_home, get_data_home
 from ._grasp_quality import GraspQuality, grasp_qualities, grasp_quality
 from ._grasping import make_grasping
 from ._interactions import make_interactions
+from ._jaco import (
+    HAND_OBJECTS,
+    HELD_OUT_OBJECTS,
+    TRAINING_OBJECTS,
+    GraspApproach,
+    JacoGraspScene,
+    make_hand_grasping,
+)
 from ._lifting import make_lifting
 from ._mujoco import compare_backends
 from ._stacking import make_stacking
 
 __all__ = [
+    "HAND_OBJECTS",
+    "HELD_OUT_OBJECTS",
+    "TRAINING_OBJECTS",
+    "GraspApproach",
+    "JacoGraspScene",
+    "make_hand_grasping",
     "GraspQuality",
     "clear_data_home",
     "compare_backends",
