@@ -17,6 +17,7 @@ from .kernels import (
     NormalizedExpectedLikelihoodKernel,
 )
 from .linear_model import KernelLogisticRegression
+from ._grasp_search import GraspSearch, GraspSearchResult
 from .placement import PlacementSearch
 
 __version__ = "0.1.0.dev0"
@@ -28,6 +29,8 @@ __all__ = [
     "ContactNystroem",
     "ContactSets",
     "ExpChi2Kernel",
+    "GraspSearch",
+    "GraspSearchResult",
     "KernelLogisticRegression",
     "MultiChannelContactSets",
     "NormalizedExpectedLikelihoodKernel",

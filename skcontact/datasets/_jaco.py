@@ -335,9 +335,7 @@ class JacoGraspScene:
         lift = root.worldbody.add("body", name="wrist_base")
         lift.add("inertial", pos=[0, 0, 0], mass=0.5, diaginertia=[1e-3, 1e-3, 1e-3])
         for axis, name in zip(np.eye(3), "xyz", strict=True):
-            lift.add(
-                "joint", name=f"wrist_{name}", type="slide", axis=axis, damping=WRIST_DAMPING
-            )
+            lift.add("joint", name=f"wrist_{name}", type="slide", axis=axis, damping=WRIST_DAMPING)
             root.actuator.add(
                 "position",
                 name=f"wrist_{name}",
@@ -466,8 +464,10 @@ class JacoGraspScene:
         d = self._d
         m = self._m
         return float(
-            max(np.linalg.norm(d.geom_xpos[g] - self.center_of_mass) + m.geom_rbound[g] * 0.6
-                for g in self.object_geoms)
+            max(
+                np.linalg.norm(d.geom_xpos[g] - self.center_of_mass) + m.geom_rbound[g] * 0.6
+                for g in self.object_geoms
+            )
         )
 
     def _reset(self):
