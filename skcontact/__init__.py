@@ -5,6 +5,7 @@ Contact Distributions for Robot Manipulation Tasks" (Autonomous Robots, 2018).
 """
 
 from ._contact_sets import ContactSets
+from ._grasp_search import GraspSearch, GraspSearchResult
 from .cluster import SpectralContactClustering
 from .extraction import PointCloudContactExtractor, TactileContactExtractor
 from .frames import ContactFrameAligner
@@ -17,7 +18,6 @@ from .kernels import (
     NormalizedExpectedLikelihoodKernel,
 )
 from .linear_model import KernelLogisticRegression
-from ._grasp_search import GraspSearch, GraspSearchResult
 from .placement import PlacementSearch
 
 __version__ = "0.1.0.dev0"

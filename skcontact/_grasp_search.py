@@ -11,6 +11,7 @@ from __future__ import annotations
 import numbers
 import time
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from sklearn.base import BaseEstimator, _fit_context
@@ -155,7 +156,7 @@ class GraspSearch(CachedParamNamesMixin, BaseEstimator):
     True
     """
 
-    _parameter_constraints: dict = {
+    _parameter_constraints: ClassVar[dict] = {
         "classifier": [HasMethods(["predict_proba"]), None],
         "rule": [StrOptions(set(RULES))],
         "n_candidates": [Interval(numbers.Integral, 1, None, closed="left")],

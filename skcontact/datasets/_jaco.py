@@ -567,7 +567,7 @@ class JacoGraspScene:
         d.ctrl[self._finger_act] = CLOSE_SPEED
         d.ctrl[self._wrist_act] = 0.0
         dofs = self._finger_dofs
-        for k in range(int(round(CLOSE_TIME / TIMESTEP))):
+        for k in range(round(CLOSE_TIME / TIMESTEP)):
             mujoco.mj_step(m, d)
             # every finger stalled (on the object or at its joint limit): closing is over
             if k >= 40 and k % 5 == 0 and np.all(np.abs(d.qvel[dofs]) < 0.02):
@@ -612,31 +612,32 @@ class JacoGraspScene:
         d.eq_active[:] = 0
         m.opt.gravity[:] = (0.0, 0.0, -9.81)
         mujoco.mj_forward(m, d)
-        start = np.zeros(3)
 
         def rel():
             p0, R = self._palm_pose()
             return (d.xipos[self._object_body] - p0) @ R
 
         ref = rel()
-        n_lift = int(round(LIFT_TIME / TIMESTEP))
-        n_shake = int(round(SHAKE_TIME / TIMESTEP))
-        n_hold = int(round(HOLD_TIME / TIMESTEP))
+        n_lift = round(LIFT_TIME / TIMESTEP)
+        n_shake = round(SHAKE_TIME / TIMESTEP)
+        n_hold = round(HOLD_TIME / TIMESTEP)
         trace = []
         for k in range(n_lift + n_shake + n_hold):
             t = k * TIMESTEP
             if k < n_lift:
                 s = (k + 1) / n_lift
-                pos = start + [0.0, 0.0, LIFT_HEIGHT * (3 * s**2 - 2 * s**3)]
+                pos = np.array([0.0, 0.0, LIFT_HEIGHT * (3 * s**2 - 2 * s**3)])
             elif k < n_lift + n_shake:
                 w = 2.0 * np.pi * SHAKE_FREQUENCY * (t - LIFT_TIME)
-                pos = start + [
-                    SHAKE_AMPLITUDE * np.sin(w),
-                    SHAKE_AMPLITUDE * np.sin(2 * w),
-                    LIFT_HEIGHT,
-                ]
+                pos = np.array(
+                    [
+                        SHAKE_AMPLITUDE * np.sin(w),
+                        SHAKE_AMPLITUDE * np.sin(2 * w),
+                        LIFT_HEIGHT,
+                    ]
+                )
             else:
-                pos = start + [0.0, 0.0, LIFT_HEIGHT]
+                pos = np.array([0.0, 0.0, LIFT_HEIGHT])
             d.ctrl[self._wrist_act] = pos
             mujoco.mj_step(m, d)
             if return_trace:
