@@ -207,7 +207,7 @@ class GraspSearch(CachedParamNamesMixin, BaseEstimator):
         self.fitted_ = True
         return self
 
-    def _scores(self, contacts, closed, scene, rng):
+    def _scores(self, contacts, closed, scene, rng, outcomes):
         from .datasets._grasp_quality import grasp_quality
 
         n = len(closed)
@@ -236,7 +236,8 @@ class GraspSearch(CachedParamNamesMixin, BaseEstimator):
             return scores, (time.perf_counter() - t0) / n, None
         if self.rule == "random":
             return rng.uniform(size=n), 0.0, None
-        outcomes = np.array([scene.lift(c) for c in closed], dtype=bool)
+        if outcomes is None:
+            outcomes = np.array([scene.lift(c) for c in closed], dtype=bool)
         return outcomes.astype(float), 0.0, outcomes
 
     def search(self, scene, random_state=None):
@@ -269,16 +270,57 @@ class GraspSearch(CachedParamNamesMixin, BaseEstimator):
         if not approaches:
             raise ValueError("The candidate generator returned no approach.")
         closed = [scene.close(a) for a in approaches]
+        return self.select(scene, closed, random_state=rng)
+
+    def select(self, scene, closed, *, outcomes=None, random_state=None):
+        """Rank already closed candidates by ``rule`` and lift until one holds.
+
+        :meth:`search` calls this after closing the hand on every candidate; call it directly
+        to compare rules on the same closings.
+
+        Parameters
+        ----------
+        scene : JacoGraspScene
+            The scene the candidates were closed in.
+        closed : list of ClosedGrasp
+            The candidates (results of ``scene.close``).
+        outcomes : array-like of shape (n_candidates,) of bool, default=None
+            Known lift outcomes of the candidates (e.g. from an earlier ``scene.lift``; the
+            simulation is deterministic, so they equal a new lift); None simulates the lifts
+            that are executed (and, for ``rule="oracle"``, every lift).
+        random_state : int, RandomState instance or None, default=None
+            Overrides ``self.random_state`` (used by the random rule).
+
+        Returns
+        -------
+        GraspSearchResult
+            Candidates, contacts, scores, ranking and the executed lifts.
+        """
+        if not hasattr(self, "fitted_"):
+            self.fit()
+        if not closed:
+            raise ValueError("closed must hold at least one closed candidate grasp.")
+        rng = check_random_state(self.random_state if random_state is None else random_state)
+        if outcomes is not None:
+            outcomes = np.asarray(outcomes, dtype=bool)
+            if outcomes.shape != (len(closed),):
+                raise ValueError(
+                    f"outcomes must have shape ({len(closed)},) (one per candidate), got "
+                    f"{outcomes.shape}."
+                )
         contacts = ContactSets.from_list([c.contacts for c in closed], n_features=6)
-        scores, seconds, outcomes = self._scores(contacts, closed, scene, rng)
+        scores, seconds, oracle = self._scores(contacts, closed, scene, rng, outcomes)
+        if outcomes is None:
+            outcomes = oracle
         # stable sort on -score: ties keep generation order
         ranking = np.argsort(-scores, kind="stable")
         attempts = []
         for i in ranking[: self.max_attempts]:
-            held = bool(outcomes[i]) if outcomes is not None else scene.lift(closed[i])
+            held = bool(outcomes[i]) if outcomes is not None else bool(scene.lift(closed[i]))
             attempts.append((int(i), held))
             if held:
                 break
+        approaches = [c.approach for c in closed]
         return GraspSearchResult(
             scene.object_name, approaches, contacts, scores, ranking, attempts, seconds
         )

@@ -478,6 +478,7 @@ class JacoGraspScene:
             d.qpos[a] = self._open_angle
         d.eq_active[:] = 1
         m.opt.gravity[:] = 0.0
+        mujoco.mj_forward(m, d)  # object poses for the placement rays
 
     def _place(self, approach):
         """Set the wrist so the palm frame sits on the approach pose, backed off if needed."""
