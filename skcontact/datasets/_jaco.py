@@ -310,6 +310,12 @@ class JacoGraspScene:
         Geom ids of the object.
     hand_geoms : list of int
         Geom ids of the hand.
+    center_of_mass : ndarray of shape (3,)
+        The object's centre of mass (world frame, at rest).
+    max_radius : float
+        Largest distance from the centre of mass to the object's surface.
+    half_extent : float
+        Radius scale of the approach offsets (from the geoms' bounding spheres).
 
     Examples
     --------
@@ -367,7 +373,8 @@ class JacoGraspScene:
             int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"jaco_hand/{j}")])
             for j in ("finger_1", "finger_2", "finger_3")
         ]
-        self._open_angle = float(m.jnt_range[0, 0])
+        finger_joint = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "jaco_hand/finger_1")
+        self._open_angle = float(m.jnt_range[finger_joint, 0])
         self._state_spec = mujoco.mjtState.mjSTATE_INTEGRATION
         mujoco.mj_resetData(m, d)
         mujoco.mj_forward(m, d)
@@ -380,11 +387,13 @@ class JacoGraspScene:
         self._wrist_act = [
             mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"wrist_{a}") for a in "xyz"
         ]
+        self._mount_pose = (m.body_pos[self._mount].copy(), m.body_quat[self._mount].copy())
         # grip site relative to the hand's frame (identity pose): the palm frame
         self._site_offset = d.site_xpos[self._site].copy()
         self._site_rot = d.site_xmat[self._site].reshape(3, 3).copy()
         self.center_of_mass = d.xipos[obj_body].copy()
         self.max_radius = self._max_radius()
+        self.half_extent = self._half_extent()
 
     # ------------------------------------------------------------------ geometry
 
@@ -446,7 +455,7 @@ class JacoGraspScene:
             The approaches.
         """
         rng = check_random_state(random_state)
-        half = self._half_extent()
+        half = self.half_extent
         out = []
         for _ in range(int(n)):
             u = rng.normal(size=3)
@@ -473,6 +482,9 @@ class JacoGraspScene:
     def _reset(self):
         mujoco = self._mujoco
         m, d = self._m, self._d
+        # the hand's pose on the wrist is a model parameter: restore it so that no trial
+        # depends on the one before
+        m.body_pos[self._mount], m.body_quat[self._mount] = self._mount_pose
         mujoco.mj_resetData(m, d)
         for a in self._finger_qpos:
             d.qpos[a] = self._open_angle

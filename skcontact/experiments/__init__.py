@@ -19,6 +19,7 @@ EXPERIMENTS = {
     "clustering": "skcontact.experiments.clustering",
     "timing": "skcontact.experiments.timing",
     "towers": "skcontact.experiments.towers",
+    "grasp-selection": "skcontact.experiments.grasp_selection",
 }
 
 
