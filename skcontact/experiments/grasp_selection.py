@@ -23,7 +23,7 @@ RULES = ("learned", "analytic", "random", "oracle")
 #: Kernel logistic regression regularisation and Bhattacharyya bandwidths (palm frame, metres).
 KLR_C = 10.0
 SIGMA_P = 0.01
-SIGMA_N = 0.3
+SIGMA_N = 0.1
 
 
 def make_classifier(sigma_p=SIGMA_P, sigma_n=SIGMA_N, C=KLR_C):
@@ -85,6 +85,7 @@ def evaluate_selection(
         decision time per search); plus ``results`` (the learned rule's results),
         ``any_held`` and ``trial_seconds``.
     """
+    from .._contact_sets import ContactSets
     from .._grasp_search import GraspSearch
     from ..datasets._jaco import JacoGraspScene
 
@@ -101,6 +102,11 @@ def evaluate_selection(
             outcomes = np.array([scene.lift(c) for c in closed], dtype=bool)
             trial_seconds.append((time.perf_counter() - t0) / n_candidates)
             out["any_held"].append(bool(outcomes.any()))
+            if not out["results"] and classifier is not None:
+                # warm-up call: compiled kernels and caches are not part of the decision time
+                classifier.predict_proba(
+                    ContactSets.from_list([c.contacts for c in closed], n_features=6)
+                )
             for rule in RULES:
                 search = GraspSearch(
                     classifier if rule == "learned" else None,
@@ -262,7 +268,9 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
             )
         )
     result.data = data
-    fig = _save_figure(ev["results"][0], os.path.join(output_dir, "grasp_selection.png"))
+    # the figure shows a search whose candidates include holding and dropping grasps
+    entry = next((e for e in ev["results"] if 0 < e[2].mean() < 1), ev["results"][0])
+    fig = _save_figure(entry, os.path.join(output_dir, "grasp_selection.png"))
     if fig:
         result.figures.append(fig)
     result.seconds = time.perf_counter() - start
@@ -300,6 +308,7 @@ def _save_figure(entry, path):
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
+    ax.set_box_aspect((1, 1, 1))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
