@@ -32,9 +32,9 @@ def main(argv=None):
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     fresh = make_hand_grasping(n_samples=20, random_state=args.seed + 1000, cache=False)
-    gen = (time.perf_counter() - t0) / 20
+    gen, gen_cpu = (time.perf_counter() - t0) / 20, (time.process_time() - c0) / 20
     train = make_hand_grasping(
         n_samples=args.train, objects=TRAINING_OBJECTS, random_state=args.seed
     )
@@ -57,7 +57,9 @@ def main(argv=None):
         rates[rule] = m
         print(f"{rule:>9}  {100 * m:12.1f} ± {100 * se:4.1f}  {a:8.2f} ± {ase:4.2f}  {ms:12.3f}")
     print(
-        f"generation: {1e3 * gen:.0f} ms per trial (20 fresh trials incl. scene compilation); "
+        f"generation: {1e3 * gen:.0f} ms wall / {1e3 * gen_cpu:.0f} ms CPU per trial (20 fresh "
+        f"trials incl. scene compilation), {1e3 * fresh.seconds_per_trial:.0f} ms per trial "
+        "without compilation; "
         f"{1e3 * ev['trial_seconds']:.0f} ms per candidate closing + lift at evaluation"
     )
     print(

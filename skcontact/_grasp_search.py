@@ -151,9 +151,9 @@ class GraspSearch(CachedParamNamesMixin, BaseEstimator):
     ...         p = 1 - np.exp(-np.asarray(X.counts) / 4.0)
     ...         return np.c_[1 - p, p]
     >>> search = GraspSearch(ManyContacts(), n_candidates=3, random_state=0)
-    >>> result = search.search("box_small")  # doctest: +SKIP
-    >>> result.n_attempts <= 3  # doctest: +SKIP
-    True
+    >>> result = search.search("box_small")  # closes the Jaco hand 3 times in MuJoCo
+    >>> result.n_attempts <= 3, len(result.scores)
+    (True, 3)
     """
 
     _parameter_constraints: ClassVar[dict] = {

@@ -131,7 +131,13 @@ class GraspApproach:
     depth: float
 
     def as_array(self):
-        """The approach as a flat array ``[direction (3), roll, offset (3), depth]``."""
+        """The approach as a flat array.
+
+        Returns
+        -------
+        ndarray of shape (8,)
+            ``[direction (3), roll, offset (3), depth]``.
+        """
         return np.r_[self.direction, self.roll, self.offset, self.depth]
 
     @classmethod
@@ -320,10 +326,11 @@ class JacoGraspScene:
     Examples
     --------
     >>> from skcontact.datasets import JacoGraspScene
-    >>> scene = JacoGraspScene("box_medium")  # doctest: +SKIP
-    >>> approach = scene.sample_approaches(1, random_state=0)[0]  # doctest: +SKIP
-    >>> closed = scene.close(approach)  # doctest: +SKIP
-    >>> held = scene.lift(closed)  # doctest: +SKIP
+    >>> scene = JacoGraspScene("box_small")
+    >>> approach = scene.sample_approaches(1, random_state=0)[0]
+    >>> closed = scene.close(approach)
+    >>> closed.contacts.shape[1], isinstance(scene.lift(closed), bool)
+    (6, True)
     """
 
     def __init__(self, object_name, *, friction=FRICTION):
@@ -597,7 +604,7 @@ class JacoGraspScene:
         )
 
     def lift(self, closed, *, return_trace=False):
-        """Release the object under gravity, lift and shake the hand; is it still held?
+        """Release the object under gravity, lift and shake the hand, and tell if it is held.
 
         Label rule: the object is held iff at the end its centre moved less than
         :data:`HELD_TOLERANCE` (3 cm) in the palm frame since the end of closing and it still
