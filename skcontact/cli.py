@@ -6,7 +6,7 @@ import argparse
 import sys
 import time
 
-from .experiments import EXPERIMENTS, run_experiment
+from .experiments import EXPERIMENTS, REQUIRES, run_experiment
 
 
 def build_parser():
@@ -75,6 +75,13 @@ def main(argv=None):
     """
     args = build_parser().parse_args(argv)
     names = list(EXPERIMENTS) if args.experiment == "all" else [args.experiment]
+    if args.experiment == "all":
+        from ._optional import is_available
+
+        skipped = [n for n in names if n in REQUIRES and not is_available(REQUIRES[n])]
+        names = [n for n in names if n not in skipped]
+        for n in skipped:
+            print(f"Skipping {n}: needs the optional package {REQUIRES[n]!r}.")
     start = time.perf_counter()
     for name in names:
         result = run_experiment(

@@ -150,3 +150,41 @@ def test_select_rejects_bad_outcomes(candidates):
         GraspSearch(rule="random").select(scene, closed, outcomes=[True])
     with pytest.raises(ValueError, match="at least one"):
         GraspSearch(rule="random").select(scene, [])
+
+
+def test_reproduce_all_skips_grasp_selection_without_dm_control(monkeypatch, tmp_path, capsys):
+    import skcontact._optional as optional
+    import skcontact.cli as cli
+    from skcontact.experiments import EXPERIMENTS
+
+    ran = []
+
+    class Result:
+        def write_json(self, output_dir):
+            return str(tmp_path / "x.json")
+
+        def render(self):
+            return ""
+
+    monkeypatch.setattr(cli, "run_experiment", lambda name, **kw: ran.append(name) or Result())
+    monkeypatch.setattr(optional, "is_available", lambda name: name != "dm_control")
+    cli.main(["reproduce", "all", "--output", str(tmp_path)])
+    assert ran == [n for n in EXPERIMENTS if n != "grasp-selection"]
+    assert "Skipping grasp-selection" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_reproduce_grasp_selection_quick(tmp_path, monkeypatch):
+    monkeypatch.setenv("SKCONTACT_DATA", str(tmp_path / "data"))
+    from skcontact.experiments import run_experiment
+
+    result = run_experiment("grasp-selection", quick=True, output_dir=str(tmp_path))
+    rules = result.data["rules"]
+    assert set(rules) == {"learned", "analytic", "random", "oracle"}
+    for r in rules.values():
+        assert 0 <= r["first_lift_success"] <= 1 and 1 <= r["mean_attempts"] <= 4
+    # the oracle is the ceiling of every rule on the same candidates
+    assert all(
+        r["first_lift_success"] <= rules["oracle"]["first_lift_success"] for r in rules.values()
+    )
+    assert "learned" in result.render()

@@ -9,7 +9,7 @@ from importlib import import_module
 
 from ._report import ExperimentResult
 
-__all__ = ["EXPERIMENTS", "ExperimentResult", "run_experiment"]
+__all__ = ["EXPERIMENTS", "REQUIRES", "ExperimentResult", "run_experiment"]
 
 #: Experiment name -> module (imported lazily, so ``skcontact --help`` stays fast).
 EXPERIMENTS = {
@@ -21,6 +21,9 @@ EXPERIMENTS = {
     "towers": "skcontact.experiments.towers",
     "grasp-selection": "skcontact.experiments.grasp_selection",
 }
+
+#: Experiments that need an optional package (``reproduce all`` skips them without it).
+REQUIRES = {"grasp-selection": "dm_control"}
 
 
 def run_experiment(name, **options):
