@@ -8,6 +8,7 @@ from . import io  # noqa: F401 -- installs the file formats behind ContactSets.s
 from ._contact_sets import ContactSets
 from ._multichannel import MultiChannelContactSets
 from .classifier import ContactClassifierCV
+from ._grasp_search import GraspSearch, GraspSearchResult
 from .cluster import SpectralContactClustering
 from .extraction import PointCloudContactExtractor, TactileContactExtractor
 from .features import ContactSummaryFeatures
@@ -33,6 +34,8 @@ __all__ = [
     "ContactSets",
     "ContactSummaryFeatures",
     "ExpChi2Kernel",
+    "GraspSearch",
+    "GraspSearchResult",
     "KernelLogisticRegression",
     "MultiChannelContactSets",
     "NormalizedExpectedLikelihoodKernel",

@@ -13,7 +13,7 @@ import tempfile
 import time
 
 from . import __version__
-from .experiments import EXPERIMENTS, experiment_header, run_experiment
+from .experiments import EXPERIMENTS, REQUIRES, experiment_header, run_experiment
 
 __all__ = ["build_parser", "main"]
 
@@ -162,6 +162,13 @@ def main(argv=None):
     if problem is not None:
         args.parser.error(f"argument --output: {problem}")
     names = list(EXPERIMENTS) if args.experiment == "all" else [args.experiment]
+    if args.experiment == "all":
+        from ._optional import is_available
+
+        skipped = [n for n in names if n in REQUIRES and not is_available(REQUIRES[n])]
+        names = [n for n in names if n not in skipped]
+        for n in skipped:
+            print(f"Skipping {n}: needs the optional package {REQUIRES[n]!r}.")
     start = time.perf_counter()
     for name in names:
         print(experiment_header(name, quick=args.quick), flush=True)

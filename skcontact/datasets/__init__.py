@@ -11,17 +11,31 @@ from ._compare import compare_backends
 from ._grasp_quality import GraspQuality, grasp_qualities, grasp_quality
 from ._grasping import make_grasping
 from ._interactions import make_interactions
+from ._jaco import (
+    HAND_OBJECTS,
+    HELD_OUT_OBJECTS,
+    TRAINING_OBJECTS,
+    GraspApproach,
+    JacoGraspScene,
+    make_hand_grasping,
+)
 from ._lifting import make_lifting
 from ._stacking import make_stacking
 
 __all__ = [
+    "HAND_OBJECTS",
+    "HELD_OUT_OBJECTS",
+    "TRAINING_OBJECTS",
+    "GraspApproach",
     "GraspQuality",
+    "JacoGraspScene",
     "clear_data_home",
     "compare_backends",
     "get_data_home",
     "grasp_qualities",
     "grasp_quality",
     "make_grasping",
+    "make_hand_grasping",
     "make_interactions",
     "make_lifting",
     "make_stacking",

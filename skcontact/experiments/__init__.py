@@ -10,7 +10,7 @@ from importlib import import_module
 from .._progress import progress_label
 from ._report import ExperimentResult
 
-__all__ = ["EXPERIMENTS", "ExperimentResult", "experiment_header", "run_experiment"]
+__all__ = ["EXPERIMENTS", "REQUIRES", "ExperimentResult", "experiment_header", "run_experiment"]
 
 #: Experiment name -> module (imported lazily, so ``skcontact --help`` stays fast).
 EXPERIMENTS = {
@@ -20,7 +20,11 @@ EXPERIMENTS = {
     "clustering": "skcontact.experiments.clustering",
     "timing": "skcontact.experiments.timing",
     "towers": "skcontact.experiments.towers",
+    "grasp-selection": "skcontact.experiments.grasp_selection",
 }
+
+#: Experiments that need an optional package (``reproduce all`` skips them without it).
+REQUIRES = {"grasp-selection": "dm_control"}
 
 
 def run_experiment(name, **options):
