@@ -6,9 +6,9 @@ Contact Distributions for Robot Manipulation Tasks" (Autonomous Robots, 2018).
 
 from . import io  # noqa: F401 -- installs the file formats behind ContactSets.save / load
 from ._contact_sets import ContactSets
+from ._grasp_search import GraspSearch, GraspSearchResult
 from ._multichannel import MultiChannelContactSets
 from .classifier import ContactClassifierCV
-from ._grasp_search import GraspSearch, GraspSearchResult
 from .cluster import SpectralContactClustering
 from .extraction import PointCloudContactExtractor, TactileContactExtractor
 from .features import ContactSummaryFeatures
