@@ -437,6 +437,12 @@ def test_n_jobs_validated_at_fit_for_small_inputs(n_jobs):
     with pytest.raises(ValueError, match="reg_covar"):
         bhattacharyya_kernel(X, reg_covar=-1.0)
     assert BhattacharyyaKernel(n_jobs=-1).fit_transform(X).shape == (2, 2)
+    # Settings that passed validation once are remembered; a changed one is checked again.
+    kern = BhattacharyyaKernel().fit(X)
+    with pytest.raises((ValueError, TypeError), match="'n_jobs' parameter"):
+        kern.set_params(n_jobs=n_jobs).fit(X)
+    with pytest.raises(ValueError, match="'sigma_p' parameter"):
+        kern.set_params(n_jobs=None, sigma_p=-1.0).fit(X)
 
 
 def test_sigma0_structures_and_grids():

@@ -132,6 +132,10 @@ class ContactInputTags(InputTags):
     contact_sets: bool = True
 
 
+# Parameter settings of set kernels that passed scikit-learn's validation (see
+# _SetKernelBase._validate_params); bounded, and only ever holds hashable settings.
+_VALID_SETTINGS = {}
+
 # Tags are built several times per fit inside GridSearchCV; look the field names up once.
 _INPUT_TAG_FIELDS = tuple(f.name for f in dataclasses.fields(InputTags))
 
@@ -161,6 +165,30 @@ class _SetKernelBase(KernelOperatorsMixin, TransformerMixin, CachedParamNamesMix
 
     # Subclasses extend this with their own parameters (see SIGMA0_CONSTRAINTS).
     _parameter_constraints: ClassVar[dict] = dict(COMMON_CONSTRAINTS)
+
+    def _validate_params(self):
+        """scikit-learn's parameter validation, remembered for hashable parameter values.
+
+        A grid search fits a kernel hundreds of times with a few settings; validating the
+        same values again costs about as much as slicing a cached Gram block, so settings
+        that passed once (keyed by class, names, types and values) are not checked again.
+        Unhashable values (e.g. a ``sigma0`` list) are validated every time.
+        """
+        try:
+            key = (
+                type(self),
+                tuple((k, type(v), v) for k, v in self.get_params(deep=False).items()),
+            )
+            known = key in _VALID_SETTINGS
+        except TypeError:
+            key, known = None, False
+        if known:
+            return
+        super()._validate_params()
+        if key is not None:
+            if len(_VALID_SETTINGS) >= 4096:
+                _VALID_SETTINGS.clear()
+            _VALID_SETTINGS[key] = True
 
     # ------------------------------------------------------------------ subclass hooks
     def _set_statistics(self, X):
