@@ -15,6 +15,7 @@ The optional packages are imported only when a function needs them.
 """
 
 from .._contact_sets import _register_io_hooks
+from ._csv import read_contacts_csv, write_contacts_csv
 from ._mujoco import contacts_from_mujoco, record_contacts
 from ._npz import load_contact_sets, save_contact_sets
 from ._rosbag import GAZEBO_MSG_DEFINITIONS, read_rosbag_contacts
@@ -22,10 +23,8 @@ from ._table import (
     conventional_feature_columns,
     default_feature_columns,
     from_dataframe,
-    read_contacts_csv,
     read_contacts_parquet,
     to_dataframe,
-    write_contacts_csv,
     write_contacts_parquet,
 )
 
