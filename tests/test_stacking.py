@@ -264,3 +264,25 @@ def test_not_solvable_by_a_trivial_rule():
 def test_bad_parameters_raise(kwargs):
     with pytest.raises(ValueError):
         make_stacking(**kwargs)
+
+
+def test_import_skcontact_loads_no_dataset_and_backend_imports_no_generator():
+    import ast
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import skcontact.datasets._mujoco as backend
+
+    code = (
+        "import sys, skcontact; "
+        "print([m for m in sys.modules if m.startswith('skcontact.datasets') or m == 'mujoco'])"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+    # The MuJoCo backend receives the scenes' constants as arguments: it imports no generator.
+    tree = ast.parse(Path(backend.__file__).read_text(encoding="utf-8"))
+    imported = {
+        node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom) and node.module
+    }
+    assert not imported & {"_lifting", "_stacking", "_grasping", "_interactions", "_compare"}
