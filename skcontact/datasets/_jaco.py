@@ -227,7 +227,7 @@ def _check_object(name):
 
 
 def _add_object(body, shape, dims, mass, friction):
-    """Add the object's geoms to ``body``; return ``(geoms, max_radius_estimate)``."""
+    """Add the object's geoms (uniform density, total ``mass``) to ``body``; return them."""
     fr = [friction, 0.005, 0.0001]
     if shape == "box":
         geoms = [body.add("geom", name="object_0", type="box", size=list(dims))]
@@ -259,7 +259,6 @@ def _add_object(body, shape, dims, mass, friction):
         ]
     else:  # pragma: no cover - the catalogue only holds the shapes above
         raise ValueError(f"Unknown shape {shape!r}.")
-    total_volume = 0.0
     for g in geoms:
         g.friction = fr
         g.condim = 4
