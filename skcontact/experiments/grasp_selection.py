@@ -20,6 +20,25 @@ PAPER = (
 
 RULES = ("learned", "analytic", "random", "oracle")
 
+DATASET = (
+    "make_hand_grasping trials (dm-control's Kinova Jaco hand closing on primitive and compound "
+    "objects in MuJoCo, labelled by a simulated lift-and-shake); not an experiment of the paper, "
+    "so there are no paper numbers to match."
+)
+
+#: (training trials, searches per held-out object) of the quick and the full run.
+SETTINGS = {True: (60, 1), False: (400, 8)}
+N_CANDIDATES = 10
+
+
+def expected_work(quick):
+    """One line: the size of the work of :func:`run`."""
+    from ..datasets import HELD_OUT_OBJECTS
+
+    n_train, n_searches = SETTINGS[bool(quick)]
+    n_closings = len(HELD_OUT_OBJECTS) * n_searches * N_CANDIDATES
+    return f"{n_train} training trials, then {n_closings} candidate closings on held-out objects"
+
 #: Kernel logistic regression regularisation and Bhattacharyya bandwidths (palm frame, metres).
 KLR_C = 10.0
 SIGMA_P = 0.01
@@ -192,7 +211,7 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
     from ..datasets import HELD_OUT_OBJECTS, TRAINING_OBJECTS, make_hand_grasping
 
     start = time.perf_counter()
-    n_train, n_searches = (100, 2) if quick else (400, 8)
+    n_train, n_searches = SETTINGS[bool(quick)]
     train = make_hand_grasping(
         n_samples=n_train, objects=TRAINING_OBJECTS, random_state=random_state
     )
