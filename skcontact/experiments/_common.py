@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 
+from .._optional import import_optional, is_available
 from .._progress import progress_label
 from ._report import learning_curve_table
 
@@ -196,12 +197,8 @@ def save_learning_curve_figure(curves, path, title):
 
     Returns ``None`` (and writes nothing) when matplotlib is not installed.
     """
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
-    except ImportError:
+    plt = agg_pyplot()
+    if plt is None:
         return None
     from ..plotting import plot_learning_curves
 
@@ -223,11 +220,19 @@ def table_of(curves):
 
 def have_matplotlib():
     """Whether matplotlib can be imported (figures are skipped otherwise)."""
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    return is_available("matplotlib")
+
+
+def agg_pyplot():
+    """``matplotlib.pyplot`` on the non-interactive Agg backend, or None without matplotlib.
+
+    The experiments write figures to files, also on machines without a display.
+    """
+    if not have_matplotlib():
+        return None
+    matplotlib = import_optional("matplotlib", extra="plot", purpose="Experiment figures")
+    matplotlib.use("Agg", force=False)
+    return import_optional("matplotlib.pyplot", extra="plot", purpose="Experiment figures")
 
 
 def learning_curve_result(

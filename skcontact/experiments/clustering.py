@@ -8,7 +8,7 @@ import time
 import numpy as np
 from sklearn.metrics import adjusted_rand_score
 
-from ._common import STAND_IN
+from ._common import STAND_IN, agg_pyplot
 from ._report import ExperimentResult, format_table
 
 #: What the dataset is, and why the numbers may differ from the paper's.
@@ -125,12 +125,8 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
 
 
 def _figure(outcome, target, names, path):
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
-    except ImportError:
+    plt = agg_pyplot()
+    if plt is None:
         return None
     from ..plotting import plot_coclustering, plot_kernel_matrix
 

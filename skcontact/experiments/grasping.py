@@ -13,6 +13,7 @@ from sklearn.preprocessing import StandardScaler
 from ._common import (
     STAND_IN,
     accuracy_at,
+    agg_pyplot,
     curve_work,
     curves_data,
     gram_cache_for,
@@ -119,12 +120,8 @@ def _histogram_table(histograms, grid_p, grid_n):
 
 
 def _save_histogram_figure(histograms, grid_p, grid_n, path):
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
-    except ImportError:
+    plt = agg_pyplot()
+    if plt is None:
         return None
     names = list(histograms)
     fig, axes = plt.subplots(len(names), 2, figsize=(8, 2.2 * len(names)), squeeze=False)

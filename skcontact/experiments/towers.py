@@ -23,7 +23,7 @@ from .._geometry import Block, add_noise, arch, box, cylinder, l_block, triangul
 from .._progress import make_progress, progress_label
 from .._towers import _check_blocks, drop_block, top_surface_cloud, tower_is_stable
 from ..placement import PlacementSearch
-from ._common import STAND_IN
+from ._common import STAND_IN, agg_pyplot
 from ._report import ExperimentResult, format_table
 
 __all__ = ["TOWER_SEQUENCES", "TowerResult", "build_towers", "run", "toy_blocks"]
@@ -479,12 +479,8 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
 
 
 def _save_figure(res, path):
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
-    except ImportError:
+    plt = agg_pyplot()
+    if plt is None:
         return None
     from ..plotting import plot_towers
 
