@@ -313,6 +313,21 @@ def _shared_first_step_search(estimator, X, y, candidates, inner, groups):
     Returns ``(best_index, best_params, best_score)``, or ``None`` when the shortcut does not
     apply (then the caller runs ``GridSearchCV``).
     """
+    settings = _first_step_settings(estimator, candidates)
+    if settings is None:
+        return None
+    steps, step_keys = settings
+    folds = list(inner.split(np.zeros((len(y), 1)), y, groups))
+    estimator, feature_kernel = _take_feature_kernel(estimator, steps, candidates)
+    return _score_candidates(estimator, X, y, candidates, steps, step_keys, folds, feature_kernel)
+
+
+def _first_step_settings(estimator, candidates):
+    """The first step once per distinct setting, ``({key: (step, kind)}, key per candidate)``.
+
+    None when the shortcut does not apply: not a pipeline (or one with ``memory``), a grid
+    key that names no step, or a first-step setting without a declared shareable kind.
+    """
     if not (isinstance(estimator, Pipeline) and len(estimator.steps) >= 2):
         return None
     if estimator.memory is not None:
@@ -337,7 +352,11 @@ def _shared_first_step_search(estimator, X, y, candidates, inner, groups):
             if kind is None:
                 return None
             steps[key] = (step, kind)
-    folds = list(inner.split(np.zeros((len(y), 1)), y, groups))
+    return steps, step_keys
+
+
+def _take_feature_kernel(estimator, steps, candidates):
+    """Split off a feature kernel after a row-wise first step: ``(pipeline, kernel or None)``."""
     # A kernel on the features of a row-wise first step (e.g. exp-chi2 on bag-of-contacts
     # features) whose values are deterministic per pair is shared too, as a Gram matrix.
     feature_kernel = None
@@ -347,6 +366,16 @@ def _shared_first_step_search(estimator, X, y, candidates, inner, groups):
         if get_contact_tags(second).feature_kernel and untouched:
             feature_kernel = second
             estimator = Pipeline([estimator.steps[0], *estimator.steps[2:]])
+    return estimator, feature_kernel
+
+
+def _score_candidates(estimator, X, y, candidates, steps, step_keys, folds, feature_kernel):
+    """Inner cross-validation scores of every candidate; ``(best, params, score)`` or None.
+
+    None when computing a first-step output fails (then ``GridSearchCV`` handles it).
+    """
+    name = estimator.steps[0][0]
+    prefix = name + "__"
     if len(estimator.steps) == 2:
         # A single remaining step is fitted bare: the same model without Pipeline overhead.
         last_name, rest = estimator.steps[1]
