@@ -480,7 +480,8 @@ def test_pipeline_grid_search_ard_and_cross_val_score():
 
 
 def test_kernel_logistic_regression_composition():
-    linear_model = pytest.importorskip("skcontact.linear_model")
+    import skcontact.linear_model as linear_model
+
     KLR = linear_model.KernelLogisticRegression
     X, y = _labelled()
     kern = BhattacharyyaKernel(sigma_p=0.02, sigma_n=0.3)

@@ -12,7 +12,6 @@ from sklearn.linear_model import LogisticRegression
 from sklearn.model_selection import GridSearchCV, StratifiedKFold
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
-from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from skcontact import ContactSets
 from skcontact.kernels._bof import BagOfContacts, ExpChi2Kernel, soft_assignment
@@ -217,7 +216,8 @@ def test_bof_pipeline_grid_search():
 
 
 def test_bof_and_exp_chi2_with_kernel_logistic_regression():
-    klr_mod = pytest.importorskip("skcontact.linear_model")
+    import skcontact.linear_model as klr_mod
+
     rng = np.random.default_rng(11)
     X, y = _two_class_sets(rng)
     pipe = make_pipeline(
@@ -295,11 +295,6 @@ def test_exp_chi2_after_scaler_fails_clearly():
         warnings.simplefilter("ignore")
         with pytest.raises(ValueError, match="non-negative"):
             pipe.fit(X, y)
-
-
-@parametrize_with_checks([ExpChi2Kernel(), ExpChi2Kernel(gamma=2.0)])
-def test_exp_chi2_sklearn_compatible(estimator, check):
-    check(estimator)
 
 
 def test_given_dictionary_skips_kmeans_and_matches_soft_assignment():

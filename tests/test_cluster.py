@@ -12,7 +12,6 @@ from sklearn.cluster import SpectralClustering
 from sklearn.datasets import make_blobs
 from sklearn.metrics import adjusted_rand_score
 from sklearn.metrics.pairwise import rbf_kernel
-from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from skcontact import cluster as cluster_module
 from skcontact.cluster import SpectralContactClustering, clustering_score
@@ -555,16 +554,6 @@ def test_tags():
     assert not SpectralContactClustering(kernel="rbf").__sklearn_tags__().input_tags.pairwise
     tags = SpectralContactClustering(kernel=MeanRBFKernel()).__sklearn_tags__()
     assert not tags.input_tags.pairwise
-
-
-@parametrize_with_checks(
-    [
-        SpectralContactClustering(kernel="rbf", n_trials=20),
-        SpectralContactClustering(3, kernel="laplacian", n_init=2),
-    ]
-)
-def test_sklearn_compatible(estimator, check):
-    check(estimator)
 
 
 def test_sample_permutation_equivariance():

@@ -25,9 +25,11 @@ from sklearn.utils.estimator_checks import parametrize_with_checks
 from skcontact import (
     BagOfContacts,
     BhattacharyyaKernel,
+    ContactClassifierCV,
     ContactFrameAligner,
     ContactNystroem,
     ContactSets,
+    ContactSummaryFeatures,
     ExpChi2Kernel,
     KernelLogisticRegression,
     MultiChannelContactSets,
@@ -151,6 +153,18 @@ CONTACT_CASES = {
         multichannel=True,
     ),
     "ContactFrameAligner": _Case(lambda: ContactFrameAligner()),
+    "ContactSummaryFeatures": _Case(lambda: ContactSummaryFeatures()),
+    "ContactClassifierCV": _Case(
+        lambda: ContactClassifierCV(
+            representations=("bhattacharyya", "summary"),
+            frames=("given",),
+            param_grid={"bhattacharyya": {"sigma_p": [0.02], "sigma_n": [0.3], "C": [1.0]}},
+            cv=2,
+            random_state=0,
+        ),
+        supervised=True,
+        output="proba",
+    ),
     "ContactNystroem": _Case(lambda: ContactNystroem(n_components=8, random_state=0)),
     "GPKernelTransformer": _Case(lambda: GPKernelTransformer(BhattacharyyaGPKernel())),
     "KernelLogisticRegression": _Case(
@@ -178,6 +192,7 @@ NOT_CONTACT_INPUT = {
     "TactileContactExtractor": "takes taxel arrays; tests/test_extraction.py",
     "PointCloudContactExtractor": "takes point-cloud scenes; tests/test_extraction.py",
     "PlacementSearch": "wraps a fitted classifier and searches scenes; tests/test_placement.py",
+    "GraspSearch": "wraps a fitted classifier and closes a simulated hand; tests/test_grasp_search.py",
 }
 
 #: How to construct the estimators that are not in :data:`CONTACT_CASES`.
@@ -189,6 +204,9 @@ CONSTRUCT_ONLY = {
     ](),
     "PlacementSearch": lambda: _public_estimator_classes()["PlacementSearch"](
         KernelLogisticRegression(kernel=BhattacharyyaKernel())
+    ),
+    "GraspSearch": lambda: _public_estimator_classes()["GraspSearch"](
+        KernelLogisticRegression(kernel=BhattacharyyaKernel()), rule="learned"
     ),
 }
 

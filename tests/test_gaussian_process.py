@@ -271,7 +271,7 @@ def test_count_gp_kernel_gradient_and_transformer_conversion():
     assert type(clf.estimator_.kernel_).__name__ == "ProductKernel"
 
 
-def test_kernel_values_use_the_public_pairwise_method_when_present():
+def test_kernel_values_use_the_public_pairwise_method():
     from skcontact.gaussian_process._input import to_contact_sets
     from skcontact.gaussian_process._kernels import _kernel_values
 
@@ -285,7 +285,7 @@ def test_kernel_values_use_the_public_pairwise_method_when_present():
             return sentinel
 
     assert _kernel_values(_WithPairwise(), X, Y) is sentinel
-    # without it, the values are the transformer's, bit for bit
+    # the kernels' pairwise gives the transformer's values, bit for bit
     kernel = BhattacharyyaKernel(sigma_p=0.05, sigma_n=0.3, cache=False)
     expected = kernel.fit(Y).transform(X)
     np.testing.assert_array_equal(

@@ -16,32 +16,12 @@ from sklearn.model_selection import GridSearchCV, KFold, cross_val_score
 from sklearn.multiclass import OneVsRestClassifier
 from sklearn.pipeline import Pipeline
 from sklearn.utils import get_tags
-from sklearn.utils.estimator_checks import parametrize_with_checks
 
 import skcontact.linear_model._newton as newton
 from skcontact.linear_model import KernelLogisticRegression
 
 # sklearn's reference fits: tightest tolerances
 _LR = {"solver": "newton-cholesky", "tol": 1e-12, "max_iter": 1000}
-
-
-def _expected_failed_checks(estimator):
-    if estimator.kernel == "precomputed":
-        return {
-            "check_decision_proba_consistency": (
-                "the check feeds raw (n, 4) features to a kernel='precomputed' estimator instead "
-                "of a square Gram matrix (it does not apply the pairwise tag)"
-            )
-        }
-    return {}
-
-
-@parametrize_with_checks(
-    [KernelLogisticRegression(kernel="rbf"), KernelLogisticRegression(kernel="precomputed")],
-    expected_failed_checks=_expected_failed_checks,
-)
-def test_sklearn_compatible(estimator, check):
-    check(estimator)
 
 
 def _binary_data(seed, n, d, noise=1.0):

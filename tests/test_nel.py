@@ -300,7 +300,8 @@ def test_cached_folds_equal_direct_computation_bit_for_bit():
 
 
 def test_pipeline_grid_search_with_kernel_logistic_regression():
-    klr = pytest.importorskip("skcontact.linear_model").KernelLogisticRegression
+    from skcontact.linear_model import KernelLogisticRegression as klr
+
     rng = np.random.default_rng(10)
     sets, y = _two_class_sets(rng)
     X = ContactSets.from_list(sets)

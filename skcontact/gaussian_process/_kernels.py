@@ -17,16 +17,9 @@ __all__ = ["BhattacharyyaGPKernel", "ContactCountGPKernel"]
 def _kernel_values(transformer, X, Y=None):
     """``K(X, Y)`` of a skcontact set kernel with its current hyperparameters (no fit, no cache).
 
-    Uses the kernel's public ``pairwise`` method; kernels without it are evaluated through
-    the same steps their ``transform`` takes.
+    The kernels' public ``pairwise`` method: the GP code uses no private hook of the kernels.
     """
-    pairwise = getattr(transformer, "pairwise", None)
-    if callable(pairwise):
-        return pairwise(X, Y)
-    params = transformer._effective_params(X.n_features)
-    stats_X = transformer._set_statistics(X)
-    stats_Y = None if Y is None else transformer._set_statistics(Y)
-    return transformer._compute_gram(stats_X, stats_Y, params, n_jobs=None)
+    return transformer.pairwise(X, Y)
 
 
 def _check_bounds(bounds, name):
