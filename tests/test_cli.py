@@ -189,7 +189,11 @@ def test_every_experiment_states_its_dataset_and_work(name):
     from skcontact.experiments import experiment_header
 
     module = import_module(EXPERIMENTS[name])
-    assert "stand-ins for the paper's unpublished robot data" in module.DATASET
+    # the paper's experiments say why numbers may differ; the one beyond it says it is beyond it
+    assert (
+        "stand-ins for the paper's unpublished robot data" in module.DATASET
+        or "not an experiment of the paper" in module.DATASET
+    )
     assert "\n" not in module.DATASET
     for quick in (True, False):
         first, second = experiment_header(name, quick=quick).splitlines()

@@ -133,6 +133,19 @@ def test_contact_moments_kernel_matches_reference(standardize):
     assert np.all(K == K.T) and np.all(np.diag(K) == 1.0)
 
 
+@pytest.mark.parametrize("standardize", [True, False])
+def test_contact_moments_kernel_refuses_overflowing_moments(standardize):
+    # #20 fuzz: a coordinate of 1e200 made the covariance inf and the Gram NaN, silently.
+    X = [np.array([[1e200], [0.0]]), np.array([[1.0]])]
+    with pytest.raises(ValueError, match="Sample 0: the moments of its contacts overflow"):
+        ContactMomentsKernel(standardize=standardize).fit_transform(X)
+    # large but representable moments still give finite values in [0, 1]
+    K = ContactMomentsKernel(standardize=standardize).fit_transform(
+        [np.array([[1e150], [0.0]]), np.array([[1.0]])]
+    )
+    assert np.all(np.isfinite(K)) and K.min() >= 0.0 and K.max() <= 1.0
+
+
 def test_contact_moments_kernel_cache_respects_fold_scaling():
     """Folds of one dataset have different standardisations: cached values must not mix."""
     clear_cache()

@@ -39,6 +39,7 @@ def expected_work(quick):
     n_closings = len(HELD_OUT_OBJECTS) * n_searches * N_CANDIDATES
     return f"{n_train} training trials, then {n_closings} candidate closings on held-out objects"
 
+
 #: Kernel logistic regression regularisation and Bhattacharyya bandwidths (palm frame, metres).
 KLR_C = 10.0
 SIGMA_P = 0.01

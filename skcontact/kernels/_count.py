@@ -159,6 +159,12 @@ class ContactMomentsKernel(_SetKernelBase):
         out[:, 0] = counts
         out[:, 1 : 1 + d] = means
         out[:, 1 + d :] = covs[:, iu[0], iu[1]]
+        bad = np.flatnonzero(~np.isfinite(out).all(axis=1))
+        if bad.size:
+            raise ValueError(
+                f"Sample {int(bad[0])}: the moments of its contacts overflow (coordinates of "
+                "about 1e154 or more); rescale the contacts (positions in metres)."
+            )
         return out
 
     def _effective_params(self, d):
@@ -167,8 +173,22 @@ class ContactMomentsKernel(_SetKernelBase):
     def _scaling(self, F):
         """Mean and scale of the moments ``F`` of the training sets (see ``standardize``)."""
         if self.standardize:
-            mean = F.mean(axis=0)
-            scale = F.std(axis=0)
+            with np.errstate(over="ignore", invalid="ignore"):
+                mean = F.mean(axis=0)
+                scale = F.std(axis=0)
+                if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(scale))):
+                    # Squares of huge moments overflow: standardise the columns by their peak
+                    # first (only then, so ordinary data keep their exact values).
+                    peak = np.max(np.abs(F), axis=0)
+                    peak[peak == 0] = 1.0
+                    G = F / peak
+                    mean = G.mean(axis=0) * peak
+                    scale = G.std(axis=0) * peak
+            if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(scale))):
+                raise ValueError(
+                    "The spread of the training sets' moments overflows; rescale the contacts "
+                    "(positions in metres)."
+                )
             scale[~(scale > 1e-12 * (1.0 + np.abs(mean)))] = 1.0
         else:
             mean, scale = np.zeros(F.shape[1]), np.ones(F.shape[1])
