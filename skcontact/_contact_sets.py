@@ -1,18 +1,29 @@
-"""The ragged contact-set container and the single input-validation entry point."""
+"""The ragged contact-set container and the single input-validation entry point.
+
+:class:`ContactSets` and :func:`check_contact_sets` live here together: the container's
+constructors validate through the function and the function builds the container. What both
+rely on sits below, in modules that import neither: :mod:`skcontact._contact_views` (provenance
+tokens and the private view mechanics) and :mod:`skcontact._contact_input` (parsing lists,
+padded arrays and tables into packed arrays, and the point and metadata checks).
+"""
 
 from __future__ import annotations
 
-import hashlib
-import numbers
-import uuid
-import weakref
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
 # The derived-roots LRU is one of the caches behind skcontact.kernels.clear_cache().
 from ._cache import DERIVED_ROOTS as _DERIVED_ROOTS
 from ._cache import DerivedRootCache as _DerivedRootCache  # noqa: F401
+from ._contact_input import (
+    _check_finite_rows,
+    _check_metadata,
+    _pack_padded,
+    _pack_sequence,
+    _pack_table,
+)
+from ._contact_views import _derive_token, _new_token, _ViewMechanics
 
 __all__ = ["ContactSets", "check_contact_sets"]
 
@@ -38,36 +49,7 @@ def _io_hook(name):
         ) from None
 
 
-def _new_token():
-    return uuid.uuid4().hex
-
-
-def _derive_token(parent, tag):
-    digest = hashlib.blake2b(digest_size=16)
-    digest.update(str(parent).encode())
-    digest.update(b"\x00")
-    digest.update(str(tag).encode())
-    return digest.hexdigest()
-
-
-class _SampleRows:
-    """``shape`` and ``ndim`` of a container with one entry per sample (``n_samples``).
-
-    scikit-learn's indexing and validation helpers read them to treat the object as rows.
-    """
-
-    @property
-    def shape(self):
-        """``(n_samples,)``, so that scikit-learn treats the object as indexable rows."""
-        return (self.n_samples,)
-
-    @property
-    def ndim(self):
-        """Always 1: one entry per sample."""
-        return 1
-
-
-class ContactSets(_SampleRows):
+class ContactSets(_ViewMechanics):
     """Ragged collection of contact sets, one set per sample.
 
     All contacts are packed into one ``(n_contacts_total, d)`` float64 array and a vector of
@@ -171,18 +153,6 @@ class ContactSets(_SampleRows):
         self._root_rows = None
 
     # ------------------------------------------------------------------ constructors
-    @classmethod
-    def _make(cls, points, offsets, metadata, source, indices, root, root_rows):
-        obj = cls.__new__(cls)
-        obj._points = points
-        obj._lazy = None
-        obj.offsets = offsets
-        obj.metadata = metadata
-        obj.source = source
-        obj.indices = indices
-        obj._root = root
-        obj._root_rows = root_rows
-        return obj
 
     @classmethod
     def from_list(cls, sets, metadata=None, n_features=None):
@@ -318,38 +288,7 @@ class ContactSets(_SampleRows):
             return out
         if sample_ids is None:
             raise ValueError("sample_ids is required when table is not a DataFrame.")
-        values = np.asarray(table, dtype=np.float64)
-        ids = np.asarray(sample_ids)
-        if values.ndim != 2:
-            raise ValueError(f"table must be 2-D (one row per contact), got shape {values.shape}.")
-        if ids.shape != (values.shape[0],):
-            raise ValueError(
-                f"sample_ids must have one entry per row ({values.shape[0]}), got shape {ids.shape}."
-            )
-        if ids.size and (
-            not np.all(np.isfinite(ids.astype(np.float64)))
-            or np.any(ids.astype(np.float64) != np.round(ids.astype(np.float64)))
-            or ids.min() < 0
-        ):
-            raise ValueError("sample ids must be non-negative integers.")
-        ids = ids.astype(np.int64)
-        n = int(ids.max()) + 1 if ids.size else 0
-        if n_samples is not None:
-            if n_samples < n:
-                raise ValueError(f"n_samples={n_samples} is smaller than the largest id + 1 ({n}).")
-            n = int(n_samples)
-        else:
-            _check_dense_ids(n, ids.size, "sample_ids")
-        order = np.argsort(ids, kind="stable")
-        counts = np.bincount(ids, minlength=n)
-        offsets = np.concatenate([[0], np.cumsum(counts)])
-        bad = ~np.all(np.isfinite(values), axis=1)
-        if np.any(bad):
-            row = int(np.flatnonzero(bad)[0])
-            raise ValueError(
-                f"sample {int(ids[row])}: contact in table row {row} contains a non-finite value."
-            )
-        return cls(values[order], offsets, metadata=metadata)
+        return cls(*_pack_table(table, sample_ids, n_samples), metadata=metadata)
 
     # ------------------------------------------------------------------ files
     def save(self, path, *, compress=False):
@@ -589,12 +528,6 @@ class ContactSets(_SampleRows):
     def points(self, value):
         self._points, self._lazy = value, None
 
-    def _base_and_starts(self):
-        """An array holding this object's contacts and where each set starts in it."""
-        if self._points is None:
-            return self._lazy
-        return self._points, self.offsets[:-1]
-
     @property
     def n_features(self):
         """Number of features per contact ``d``."""
@@ -629,42 +562,6 @@ class ContactSets(_SampleRows):
 
     __hash__ = object.__hash__
 
-    # ------------------------------------------------------------------ indexing
-    def __getitem__(self, key):
-        if isinstance(key, tuple):
-            if len(key) == 2 and key[1] is Ellipsis:
-                key = key[0]
-            else:
-                raise IndexError("ContactSets supports only X[key] or X[key, ...].")
-        if isinstance(key, numbers.Integral) and not isinstance(key, bool | np.bool_):
-            n = len(self)
-            i = int(key)
-            if i < -n or i >= n:
-                raise IndexError(f"index {i} is out of range for {n} sets.")
-            i %= n
-            return self.points[self.offsets[i] : self.offsets[i + 1]]
-        rows = self._normalise_key(key)
-        return self.take(rows)
-
-    def _normalise_key(self, key):
-        n = len(self)
-        if isinstance(key, slice):
-            return np.arange(n, dtype=np.int64)[key]
-        arr = np.asarray(key)
-        if arr.dtype == bool:
-            if arr.shape != (n,):
-                raise IndexError(f"boolean mask of shape {arr.shape} does not match {n} sets.")
-            return np.flatnonzero(arr).astype(np.int64)
-        if arr.size == 0:
-            return np.empty(0, dtype=np.int64)
-        if arr.ndim != 1 or not np.issubdtype(arr.dtype, np.integer):
-            raise IndexError(
-                "ContactSets indices must be an int, a slice, a 1-D integer array or a boolean mask."
-            )
-        if arr.min() < -n or arr.max() >= n:
-            raise IndexError(f"index out of range for {n} sets.")
-        return np.where(arr < 0, arr + n, arr).astype(np.int64)
-
     def take(self, rows):
         """Return the view holding the sets at positions ``rows``.
 
@@ -695,94 +592,6 @@ class ContactSets(_SampleRows):
         else:
             view._lazy = (base, starts)
         return view
-
-    # ------------------------------------------------------------------ pickling
-    def __getstate__(self):
-        self.points  # noqa: B018 -- gather a lazy view's contacts; never pickle its parent's
-        state = self.__dict__.copy()
-        # Drop anything cached on the instance (attributes starting with "_cache").
-        for key in [k for k in state if k.startswith("_cache")]:
-            del state[key]
-        root = state.pop("_root", None)
-        if root is not None:
-            # A view pickles its own rows only. Its root stays reachable in this process through
-            # a weak registry, so that a view unpickled here is a view again (and the Gram cache,
-            # keyed by the root's token, still serves it).
-            _PICKLED_ROOTS[root.source] = root
-            state["_root_n_samples"] = len(root)
-        return state
-
-    def __setstate__(self, state):
-        state = dict(state)
-        n_root = state.pop("_root_n_samples", None)
-        state.setdefault("_root", None)
-        self.__dict__.update(state)
-        if n_root is None:
-            return
-        root = _PICKLED_ROOTS.get(self.source)
-        if root is not None and len(root) == n_root and root.n_features == self.n_features:
-            self._root = root
-            return
-        # The root is not in this process (another worker) or is gone: this object becomes a
-        # dataset of its own. Its token is derived from the root's token and the rows it holds,
-        # so two unpickled copies of the same rows still share Gram blocks, while different rows
-        # of one dataset never pass as the same dataset.
-        rows = np.ascontiguousarray(self._root_rows, dtype=np.int64)
-        self.source = _derive_token(self.source, "rows:" + hashlib.sha1(rows).hexdigest())
-        self._root = None
-        self._root_rows = None
-
-
-# Roots of views that were pickled in this process, by token; weak, so they never keep a
-# dataset alive.
-_PICKLED_ROOTS = weakref.WeakValueDictionary()
-
-
-def _check_dense_ids(n, n_rows, what):
-    """Refuse sample ids that would create far more empty sets than the table has rows.
-
-    Non-negative integer ids are sample positions; ids missing from the table become empty
-    sets. A single row with id 50,000,000 would otherwise build 50 M empty sets, so the number
-    of implied empty sets is limited to ``max(n_rows, 1000)`` unless ``n_samples`` is given.
-    """
-    if n - n_rows > max(n_rows, 1000):
-        raise ValueError(
-            f"{what} go up to {n - 1} but the table has only {n_rows} rows: as positions they "
-            f"would create at least {n - n_rows} empty sets. Pass n_samples={n} if that is "
-            "intended, or use skcontact.io.from_dataframe(..., ids='labels') to number the "
-            "samples in order of first appearance (keeping the ids as metadata)."
-        )
-
-
-def _check_metadata(metadata, n):
-    if metadata is None:
-        return {}
-    if not isinstance(metadata, Mapping):
-        raise TypeError(
-            f"metadata must be a mapping of name -> array, got {type(metadata).__name__}."
-        )
-    out = {}
-    for name, value in metadata.items():
-        arr = np.asarray(value)
-        if arr.ndim == 0 or arr.shape[0] != n:
-            raise ValueError(
-                f"metadata[{name!r}] must have one row per sample ({n}), got shape {arr.shape}."
-            )
-        if arr.dtype == object:
-            raise TypeError(f"metadata[{name!r}] must be a numeric or string array, not object.")
-        out[str(name)] = arr
-    return out
-
-
-def _check_finite_rows(points, offsets, name):
-    finite = np.isfinite(points).all(axis=1)
-    if not finite.all():
-        row = int(np.flatnonzero(~finite)[0])
-        sample = int(np.searchsorted(offsets, row, side="right") - 1)
-        raise ValueError(
-            f"{name}: sample {sample} contains a non-finite value (NaN or inf) in contact "
-            f"{row - int(offsets[sample])}."
-        )
 
 
 def check_contact_sets(
@@ -835,11 +644,11 @@ def check_contact_sets(
         if copy:
             out = ContactSets(X.points.copy(), X.offsets.copy(), metadata=dict(X.metadata))
     elif isinstance(X, np.ndarray) and X.dtype != object:
-        out = _from_array(X, name, metadata)
+        out = ContactSets(*_pack_padded(X, name), metadata=metadata)
     elif (isinstance(X, Sequence) and not isinstance(X, str | bytes)) or (
         isinstance(X, np.ndarray) and X.dtype == object
     ):
-        out = _from_sequence(X, name, n_features, metadata)
+        out = ContactSets(*_pack_sequence(X, name, n_features), metadata=metadata)
     else:
         raise TypeError(
             f"{name} must be a ContactSets, a list of (n_i, d) arrays or a NaN-padded "
@@ -858,97 +667,3 @@ def check_contact_sets(
             "(as seen in fit)."
         )
     return out
-
-
-def _from_array(X, name, metadata):
-    if not np.issubdtype(X.dtype, np.number) and X.dtype != bool:
-        raise TypeError(f"{name} must hold numbers, got dtype {X.dtype}.")
-    if X.dtype.kind == "c":
-        imag = np.nan_to_num(X.imag).reshape(X.shape[0], -1) != 0 if X.ndim >= 1 else None
-        sample = int(np.flatnonzero(imag.any(axis=1))[0]) if imag is not None and imag.any() else 0
-        raise TypeError(
-            f"{name}: sample {sample} is complex (dtype {X.dtype}); contacts must be real. Pass "
-            "the real part explicitly (X.real) if the imaginary part is meaningless."
-        )
-    if X.ndim == 2:
-        raise ValueError(
-            f"{name} is a 2-D array of shape {X.shape}; contact sets need a NaN-padded 3-D array "
-            "(n_samples, max_n, d), a list of (n_i, d) arrays or a ContactSets. For a single set "
-            "use [X]; for a long table use ContactSets.from_table."
-        )
-    if X.ndim != 3:
-        raise ValueError(
-            f"{name} must be a NaN-padded (n_samples, max_n, d) array, got shape {X.shape}."
-        )
-    X = X.astype(np.float64, copy=False)
-    nan = np.isnan(X)
-    pad = nan.all(axis=2)
-    partial = nan.any(axis=2) & ~pad
-    if partial.any():
-        sample, row = map(int, np.argwhere(partial)[0])
-        raise ValueError(
-            f"{name}: sample {sample} has a contact (row {row}) with some but not all values NaN."
-        )
-    keep = ~pad
-    inf = ~np.isfinite(np.where(nan, 0.0, X)).all(axis=2)
-    if inf.any():
-        sample, row = map(int, np.argwhere(inf)[0])
-        raise ValueError(f"{name}: sample {sample} contains an infinite value in contact {row}.")
-    counts = keep.sum(axis=1)
-    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    return ContactSets(X[keep], offsets, metadata=metadata)
-
-
-def _from_sequence(X, name, n_features, metadata):
-    arrays = []
-    width = n_features
-    width_from = "n_features" if n_features is not None else None
-    pending_empty = []
-    for i, item in enumerate(X):
-        if isinstance(item, ContactSets):
-            raise TypeError(f"{name}: sample {i} is a ContactSets; use ContactSets.concatenate.")
-        if np.iscomplexobj(item):
-            raise TypeError(
-                f"{name}: sample {i} is complex; contacts must be real. Pass the real part "
-                "explicitly (np.real(sample)) if the imaginary part is meaningless."
-            )
-        try:
-            arr = np.asarray(item, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise TypeError(
-                f"{name}: sample {i} cannot be converted to a numeric (n_i, d) array ({exc})."
-            ) from None
-        if arr.ndim == 1 and arr.size == 0:
-            pending_empty.append(i)
-            arrays.append(None)
-            continue
-        if arr.ndim != 2:
-            raise ValueError(
-                f"{name}: sample {i} must be a 2-D (n_contacts, n_features) array, got shape "
-                f"{arr.shape}. A single contact is an array of shape (1, d)."
-            )
-        if width is None:
-            width, width_from = arr.shape[1], f"sample {i}"
-        elif arr.shape[1] != width:
-            raise ValueError(
-                f"{name}: sample {i} has contacts with {arr.shape[1]} features, but {width_from} "
-                f"has {width}; all sets must have the same number of features."
-            )
-        if not np.isfinite(arr).all():
-            row = int(np.flatnonzero(~np.isfinite(arr).all(axis=1))[0])
-            raise ValueError(
-                f"{name}: sample {i} contains a non-finite value (NaN or inf) in contact {row}."
-            )
-        arrays.append(arr)
-    if width is None:
-        if X and n_features is None:
-            raise ValueError(
-                f"{name}: every set is empty and has no width; pass (0, d) arrays or n_features."
-            )
-        width = 0 if n_features is None else n_features
-    for i in pending_empty:
-        arrays[i] = np.empty((0, width))
-    counts = np.array([a.shape[0] for a in arrays], dtype=np.int64)
-    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    points = np.concatenate(arrays) if arrays else np.empty((0, width))
-    return ContactSets(points, offsets, metadata=metadata)

@@ -16,7 +16,8 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ._contact_sets import ContactSets, _SampleRows, check_contact_sets
+from ._contact_sets import ContactSets, check_contact_sets
+from ._contact_views import _SampleRows
 
 __all__ = ["MultiChannelContactSets", "check_multichannel_contact_sets"]
 

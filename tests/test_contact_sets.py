@@ -390,7 +390,7 @@ def test_unpickled_view_hits_the_gram_cache_with_identical_values():
 
 
 def test_view_unpickled_without_its_root_is_its_own_dataset():
-    import skcontact._contact_sets as module
+    import skcontact._contact_views as module
 
     X = ContactSets.from_list([np.full((1, 2), float(i)) for i in range(6)])
     a_blob, b_blob = pickle.dumps(X[[0, 1, 2]]), pickle.dumps(X[[3, 4, 5]])

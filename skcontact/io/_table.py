@@ -22,7 +22,8 @@ import re
 
 import numpy as np
 
-from .._contact_sets import ContactSets, _check_dense_ids, check_contact_sets
+from .._contact_input import _check_dense_ids
+from .._contact_sets import ContactSets, check_contact_sets
 from .._optional import import_optional
 
 __all__ = [
