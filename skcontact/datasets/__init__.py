@@ -10,6 +10,7 @@ from ._base import clear_data_home, get_data_home
 from ._compare import compare_backends
 from ._grasp_quality import GraspQuality, grasp_qualities, grasp_quality
 from ._grasping import make_grasping
+from ._hand_grasping import make_hand_grasping
 from ._interactions import make_interactions
 from ._jaco import (
     HAND_OBJECTS,
@@ -17,7 +18,6 @@ from ._jaco import (
     TRAINING_OBJECTS,
     GraspApproach,
     JacoGraspScene,
-    make_hand_grasping,
 )
 from ._lifting import make_lifting
 from ._stacking import make_stacking
