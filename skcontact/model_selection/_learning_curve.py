@@ -1,210 +1,30 @@
-"""The paper's evaluation protocol: resampled learning curves with nested grid searches.
+"""The paper's protocol: :func:`contact_learning_curve` and its named steps.
 
-Kroemer et al. (2018), Sections 3.1.2, 3.2.1 and 3.3.1, evaluate every representation with
-an outer K-fold cross-validation; for each outer fold and each training-set size they draw
-25 training sets *with replacement* from the fold's training pool, select the kernel's
-hyperparameters by an inner five-fold grid search on each drawn set, and score the refitted
-classifier on the fold's test samples. :func:`contact_learning_curve` implements this
-protocol for any scikit-learn classifier or pipeline.
+Label and size checks, the outer splits, drawing every training set up front, fitting one
+classifier per (fold, size, resample) job (with the inner grid search) and aggregating the
+per-sample accuracies into a :class:`~skcontact.model_selection.LearningCurveResult`.
 """
 
 import numbers
 import warnings
-from dataclasses import dataclass, field
 from numbers import Integral, Real
 
-import joblib
 import numpy as np
 from joblib import Parallel, delayed
-from sklearn.base import ClassifierMixin, clone
-from sklearn.exceptions import FitFailedWarning
+from sklearn.base import clone
 from sklearn.model_selection import GridSearchCV, ParameterGrid, StratifiedKFold, check_cv
-from sklearn.pipeline import Pipeline
 from sklearn.utils import _safe_indexing, check_random_state
 from sklearn.utils._param_validation import HasMethods, Interval, validate_params
 from sklearn.utils.validation import _num_samples, check_consistent_length, column_or_1d
 
-from ._estimator import get_contact_tags
-from ._optional import import_optional
-from ._progress import make_progress
-
-__all__ = ["LearningCurveResult", "contact_learning_curve"]
+from .._progress import make_progress
+from ._result import LearningCurveResult
+from ._search import _shared_first_step_search
 
 #: Upper bound (exclusive) of the integer seeds drawn from ``random_state``.
 _MAX_SEED = np.iinfo(np.int32).max
 #: Number of attempts to draw a training set that contains every class.
 _MAX_DRAWS = 1000
-
-
-# ---------------------------------------------------------------------------- result object
-@dataclass(repr=False)
-class LearningCurveResult:
-    """Outcome of :func:`contact_learning_curve`.
-
-    Parameters
-    ----------
-    train_sizes : ndarray of shape (n_sizes,)
-        Training-set sizes, increasing.
-    mean_accuracy : ndarray of shape (n_sizes,)
-        Mean over the tested samples of their per-sample accuracy, in [0, 1].
-    stderr_accuracy : ndarray of shape (n_sizes,)
-        Standard error of that mean: the sample standard deviation (``ddof=1``) of the
-        per-sample accuracies divided by the square root of the number of tested samples
-        (NaN with fewer than two tested samples).
-    per_sample_accuracy : ndarray of shape (n_sizes, n_samples)
-        Fraction of the classifiers (over resamples, and over outer folds if a sample is in
-        several test folds) that predicted the sample correctly; NaN for a sample that was in
-        no test fold.
-    test_counts : ndarray of shape (n_sizes, n_samples)
-        Number of predictions behind each entry of ``per_sample_accuracy``.
-    selected_params : list of dict
-        One record per fitted classifier, ordered by size, fold and resample, with keys
-        ``"size"``, ``"fold"``, ``"resample"``, ``"params"`` (the hyperparameters used),
-        ``"searched"`` (whether they came from a grid search on that training set rather
-        than from the fixed-parameter rule) and ``"inner_score"`` (mean inner
-        cross-validation score of the selected setting, ``None`` without a search). Empty
-        when no ``param_grid`` was given.
-    n_folds : int
-        Number of outer folds.
-    n_resamples : int
-        Number of training sets drawn per fold and size.
-
-    Attributes
-    ----------
-    n_tested : ndarray of shape (n_sizes,)
-        Number of samples that were in at least one test fold.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from skcontact.model_selection import LearningCurveResult
-    >>> res = LearningCurveResult(
-    ...     train_sizes=np.array([10]), mean_accuracy=np.array([0.5]),
-    ...     stderr_accuracy=np.array([0.25]), per_sample_accuracy=np.array([[0.25, 0.75]]),
-    ...     test_counts=np.array([[4, 4]]), selected_params=[], n_folds=2, n_resamples=4)
-    >>> LearningCurveResult.from_dict(res.to_dict()).mean_accuracy.tolist()
-    [0.5]
-    """
-
-    train_sizes: np.ndarray
-    mean_accuracy: np.ndarray
-    stderr_accuracy: np.ndarray
-    per_sample_accuracy: np.ndarray
-    test_counts: np.ndarray
-    selected_params: list = field(default_factory=list)
-    n_folds: int = 0
-    n_resamples: int = 0
-
-    @property
-    def n_tested(self):
-        """Number of samples that were in at least one test fold, per size."""
-        return np.sum(np.asarray(self.test_counts) > 0, axis=1)
-
-    def __repr__(self):
-        sizes = np.asarray(self.train_sizes).tolist()
-        acc = np.round(np.asarray(self.mean_accuracy, dtype=float), 4).tolist()
-        return (
-            f"LearningCurveResult(train_sizes={sizes}, mean_accuracy={acc}, "
-            f"n_folds={self.n_folds}, n_resamples={self.n_resamples})"
-        )
-
-    def to_dict(self):
-        """Return a JSON-serialisable dictionary (NaN becomes ``None``).
-
-        Hyperparameter values that are not JSON types (e.g. estimator objects in a grid)
-        are stored as their ``repr``.
-
-        Returns
-        -------
-        dict
-            Keys ``train_sizes``, ``mean_accuracy``, ``stderr_accuracy``,
-            ``per_sample_accuracy``, ``test_counts``, ``selected_params``, ``n_folds``,
-            ``n_resamples``.
-        """
-        return {
-            "train_sizes": [int(s) for s in self.train_sizes],
-            "mean_accuracy": _float_list(self.mean_accuracy),
-            "stderr_accuracy": _float_list(self.stderr_accuracy),
-            "per_sample_accuracy": [_float_list(row) for row in self.per_sample_accuracy],
-            "test_counts": np.asarray(self.test_counts, dtype=np.int64).tolist(),
-            "selected_params": [_jsonable(rec) for rec in self.selected_params],
-            "n_folds": int(self.n_folds),
-            "n_resamples": int(self.n_resamples),
-        }
-
-    @classmethod
-    def from_dict(cls, data):
-        """Rebuild a result from the output of :meth:`to_dict` (e.g. read back from JSON).
-
-        Parameters
-        ----------
-        data : dict
-            As returned by :meth:`to_dict`.
-
-        Returns
-        -------
-        LearningCurveResult
-        """
-
-        def floats(values):
-            return np.array([np.nan if v is None else v for v in values], dtype=float)
-
-        per_sample = np.array(
-            [floats(row) for row in data["per_sample_accuracy"]], dtype=float
-        ).reshape(len(data["train_sizes"]), -1)
-        return cls(
-            train_sizes=np.asarray(data["train_sizes"], dtype=np.int64),
-            mean_accuracy=floats(data["mean_accuracy"]),
-            stderr_accuracy=floats(data["stderr_accuracy"]),
-            per_sample_accuracy=per_sample,
-            test_counts=np.asarray(data["test_counts"], dtype=np.int64).reshape(per_sample.shape),
-            selected_params=list(data.get("selected_params", [])),
-            n_folds=int(data.get("n_folds", 0)),
-            n_resamples=int(data.get("n_resamples", 0)),
-        )
-
-    def to_frame(self):
-        """Return the curve as a :class:`pandas.DataFrame`, one row per training size.
-
-        Returns
-        -------
-        pandas.DataFrame
-            Columns ``train_size``, ``mean_accuracy``, ``stderr_accuracy``, ``n_tested``.
-        """
-        pd = import_optional(
-            "pandas", extra="io", purpose="LearningCurveResult.to_frame (or use to_dict())"
-        )
-        return pd.DataFrame(
-            {
-                "train_size": np.asarray(self.train_sizes, dtype=np.int64),
-                "mean_accuracy": np.asarray(self.mean_accuracy, dtype=float),
-                "stderr_accuracy": np.asarray(self.stderr_accuracy, dtype=float),
-                "n_tested": self.n_tested,
-            }
-        )
-
-
-def _float_list(values):
-    return [None if not np.isfinite(v) else float(v) for v in np.asarray(values, dtype=float)]
-
-
-def _jsonable(value):
-    if value is None or isinstance(value, bool | str):
-        return value
-    if isinstance(value, np.bool_):
-        return bool(value)
-    if isinstance(value, numbers.Integral):
-        return int(value)
-    if isinstance(value, numbers.Real):
-        value = float(value)
-        return value if np.isfinite(value) else None
-    if isinstance(value, np.ndarray):
-        return [_jsonable(v) for v in value.tolist()]
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    return repr(value)
 
 
 # ---------------------------------------------------------------------------- validation
@@ -265,174 +85,10 @@ def _consumes_groups(splitter):
         return True
 
 
-# ------------------------------------------------------------------ fast inner grid search
-#: Use the shortcut of :func:`_shared_first_step_search` when it applies (tests switch it off
-#: to check that both paths select the same hyperparameters with the same scores).
+#: Use the shortcut of :func:`~skcontact.model_selection._search._shared_first_step_search`
+#: when it applies (tests switch it off to check that both paths select the same
+#: hyperparameters with the same scores).
 _FAST_SEARCH = True
-
-
-def _first_step_kind(step):
-    """``"pairwise"``, ``"rowwise"`` or ``None``: how a pipeline's first step can be shared.
-
-    Read from the step's declared :class:`~skcontact._estimator.ContactTags`:
-    ``"pairwise"`` for a set kernel with ``exact_pairs`` (its values are bitwise deterministic
-    per pair, so ``fit(X[a]).transform(X[b])`` equals the slice ``[b][:, a]`` of its Gram
-    matrix on ``X``); ``"rowwise"`` for a transformer whose output rows do not depend on the
-    rows it was fitted on (e.g. a bag of contacts with a given dictionary).
-    """
-    tags = get_contact_tags(step)
-    if tags.set_kernel and tags.exact_pairs:
-        return "pairwise"
-    if tags.rowwise:
-        return "rowwise"
-    return None
-
-
-def _scores_by_accuracy(model):
-    """Whether ``model.score`` is scikit-learn's plain classifier accuracy."""
-    final = model.steps[-1][1] if isinstance(model, Pipeline) else model
-    return isinstance(final, ClassifierMixin) and type(final).score is ClassifierMixin.score
-
-
-def _has_warm_start(model):
-    """Whether refitting one instance could differ from fitting a fresh clone."""
-    parts = [s for _, s in model.steps] if isinstance(model, Pipeline) else [model]
-    return any(getattr(p, "warm_start", False) for p in parts)
-
-
-def _shared_first_step_search(estimator, X, y, candidates, inner, groups):
-    """GridSearchCV's selection for a pipeline whose first step can be computed once.
-
-    For every setting of the first step, its output on the whole drawn training set is
-    computed once (a Gram matrix, sliced per inner fold, or feature rows); the rest of the
-    pipeline is fitted and scored per inner fold exactly as ``GridSearchCV`` does. The inputs
-    the later steps see are bitwise the ones ``GridSearchCV`` would give them, so the scores,
-    the selected candidate (first best in ``ParameterGrid`` order) and the best score are the
-    same; only the repeated first-step work and the search overhead are saved.
-
-    Returns ``(best_index, best_params, best_score)``, or ``None`` when the shortcut does not
-    apply (then the caller runs ``GridSearchCV``).
-    """
-    settings = _first_step_settings(estimator, candidates)
-    if settings is None:
-        return None
-    steps, step_keys = settings
-    folds = list(inner.split(np.zeros((len(y), 1)), y, groups))
-    estimator, feature_kernel = _take_feature_kernel(estimator, steps, candidates)
-    return _score_candidates(estimator, X, y, candidates, steps, step_keys, folds, feature_kernel)
-
-
-def _first_step_settings(estimator, candidates):
-    """The first step once per distinct setting, ``({key: (step, kind)}, key per candidate)``.
-
-    None when the shortcut does not apply: not a pipeline (or one with ``memory``), a grid
-    key that names no step, or a first-step setting without a declared shareable kind.
-    """
-    if not (isinstance(estimator, Pipeline) and len(estimator.steps) >= 2):
-        return None
-    if estimator.memory is not None:
-        return None
-    name, first = estimator.steps[0]
-    prefix = name + "__"
-    rest_names = {n for n, _ in estimator.steps[1:]}
-    for cand in candidates:
-        for key in cand:
-            owner = key.split("__", 1)[0] if "__" in key else None
-            if owner != name and owner not in rest_names:
-                return None
-    steps = {}
-    step_keys = []  # per candidate, the key of its first-step setting in ``steps``
-    for cand in candidates:
-        fparams = {k[len(prefix) :]: v for k, v in cand.items() if k.startswith(prefix)}
-        key = joblib.hash(sorted(fparams.items()))
-        step_keys.append(key)
-        if key not in steps:
-            step = clone(first).set_params(**fparams)
-            kind = _first_step_kind(step)
-            if kind is None:
-                return None
-            steps[key] = (step, kind)
-    return steps, step_keys
-
-
-def _take_feature_kernel(estimator, steps, candidates):
-    """Split off a feature kernel after a row-wise first step: ``(pipeline, kernel or None)``."""
-    # A kernel on the features of a row-wise first step (e.g. exp-chi2 on bag-of-contacts
-    # features) whose values are deterministic per pair is shared too, as a Gram matrix.
-    feature_kernel = None
-    if len(estimator.steps) >= 3 and all(kind == "rowwise" for _, kind in steps.values()):
-        second_name, second = estimator.steps[1]
-        untouched = not any(k.startswith(second_name + "__") for c in candidates for k in c)
-        if get_contact_tags(second).feature_kernel and untouched:
-            feature_kernel = second
-            estimator = Pipeline([estimator.steps[0], *estimator.steps[2:]])
-    return estimator, feature_kernel
-
-
-def _score_candidates(estimator, X, y, candidates, steps, step_keys, folds, feature_kernel):
-    """Inner cross-validation scores of every candidate; ``(best, params, score)`` or None.
-
-    None when computing a first-step output fails (then ``GridSearchCV`` handles it).
-    """
-    name = estimator.steps[0][0]
-    prefix = name + "__"
-    if len(estimator.steps) == 2:
-        # A single remaining step is fitted bare: the same model without Pipeline overhead.
-        last_name, rest = estimator.steps[1]
-        strip = len(last_name) + 2
-    else:
-        rest, strip = Pipeline(estimator.steps[1:]), 0
-    plain_accuracy = _scores_by_accuracy(rest)
-    reuse = not _has_warm_start(rest)
-    outputs = {}
-    scores = np.empty((len(candidates), len(folds)))
-    for c, (cand, key) in enumerate(zip(candidates, step_keys)):
-        rparams = {k[strip:]: v for k, v in cand.items() if not k.startswith(prefix)}
-        step, kind = steps[key]
-        if key not in outputs:
-            try:
-                if kind == "pairwise":
-                    outputs[key] = step.fit_transform(X)
-                elif feature_kernel is not None:
-                    features = step.fit(X).transform(X)
-                    outputs[key] = clone(feature_kernel).fit_transform(features)
-                else:
-                    outputs[key] = step.fit(X).transform(X)
-            except Exception:
-                # Let GridSearchCV handle (score, warn about or raise) a failing setting.
-                return None
-        Z = outputs[key]
-        if feature_kernel is not None:
-            kind = "pairwise"
-        model = clone(rest).set_params(**clone(rparams, safe=False)) if reuse else None
-        for f, (tr, te) in enumerate(folds):
-            if not reuse:
-                model = clone(rest).set_params(**clone(rparams, safe=False))
-            if kind == "pairwise":
-                Z_tr, Z_te = Z[np.ix_(tr, tr)], Z[np.ix_(te, tr)]
-            else:
-                Z_tr, Z_te = _safe_indexing(Z, tr), _safe_indexing(Z, te)
-            try:
-                model.fit(Z_tr, y[tr])
-                if plain_accuracy:
-                    # What ClassifierMixin.score (accuracy_score) returns, without its checks.
-                    scores[c, f] = float(np.average(model.predict(Z_te) == y[te]))
-                else:
-                    scores[c, f] = model.score(Z_te, y[te])
-            except Exception as exc:  # GridSearchCV's error_score=np.nan behaviour
-                warnings.warn(
-                    f"Fitting candidate {cand} failed on an inner fold ({exc!r}); its score "
-                    "is set to NaN.",
-                    FitFailedWarning,
-                    stacklevel=2,
-                )
-                scores[c, f] = np.nan
-    means = np.average(scores, axis=1)
-    if np.all(np.isnan(means)):
-        best = 0
-    else:
-        best = int(np.argmax(np.where(np.isnan(means), -np.inf, means)))
-    return best, candidates[best], float(means[best])
 
 
 def _fit_one(estimator, X, y, train_idx, test_idx, search, param_grid, params, inner_cv, scoring):

@@ -1,0 +1,182 @@
+"""The shared-first-step shortcut of the inner grid search.
+
+When every setting of a pipeline's first step declares (through its
+:class:`~skcontact._estimator.ContactTags`) that its output can be computed once on the drawn
+training set and sliced per inner fold, :func:`_shared_first_step_search` returns the same
+selection as ``GridSearchCV`` without recomputing that step per fold and candidate.
+"""
+
+import warnings
+
+import joblib
+import numpy as np
+from sklearn.base import ClassifierMixin, clone
+from sklearn.exceptions import FitFailedWarning
+from sklearn.pipeline import Pipeline
+from sklearn.utils import _safe_indexing
+
+from .._estimator import get_contact_tags
+
+
+def _first_step_kind(step):
+    """``"pairwise"``, ``"rowwise"`` or ``None``: how a pipeline's first step can be shared.
+
+    Read from the step's declared :class:`~skcontact._estimator.ContactTags`:
+    ``"pairwise"`` for a set kernel with ``exact_pairs`` (its values are bitwise deterministic
+    per pair, so ``fit(X[a]).transform(X[b])`` equals the slice ``[b][:, a]`` of its Gram
+    matrix on ``X``); ``"rowwise"`` for a transformer whose output rows do not depend on the
+    rows it was fitted on (e.g. a bag of contacts with a given dictionary).
+    """
+    tags = get_contact_tags(step)
+    if tags.set_kernel and tags.exact_pairs:
+        return "pairwise"
+    if tags.rowwise:
+        return "rowwise"
+    return None
+
+
+def _scores_by_accuracy(model):
+    """Whether ``model.score`` is scikit-learn's plain classifier accuracy."""
+    final = model.steps[-1][1] if isinstance(model, Pipeline) else model
+    return isinstance(final, ClassifierMixin) and type(final).score is ClassifierMixin.score
+
+
+def _has_warm_start(model):
+    """Whether refitting one instance could differ from fitting a fresh clone."""
+    parts = [s for _, s in model.steps] if isinstance(model, Pipeline) else [model]
+    return any(getattr(p, "warm_start", False) for p in parts)
+
+
+def _shared_first_step_search(estimator, X, y, candidates, inner, groups):
+    """GridSearchCV's selection for a pipeline whose first step can be computed once.
+
+    For every setting of the first step, its output on the whole drawn training set is
+    computed once (a Gram matrix, sliced per inner fold, or feature rows); the rest of the
+    pipeline is fitted and scored per inner fold exactly as ``GridSearchCV`` does. The inputs
+    the later steps see are bitwise the ones ``GridSearchCV`` would give them, so the scores,
+    the selected candidate (first best in ``ParameterGrid`` order) and the best score are the
+    same; only the repeated first-step work and the search overhead are saved.
+
+    Returns ``(best_index, best_params, best_score)``, or ``None`` when the shortcut does not
+    apply (then the caller runs ``GridSearchCV``).
+    """
+    settings = _first_step_settings(estimator, candidates)
+    if settings is None:
+        return None
+    steps, step_keys = settings
+    folds = list(inner.split(np.zeros((len(y), 1)), y, groups))
+    estimator, feature_kernel = _take_feature_kernel(estimator, steps, candidates)
+    return _score_candidates(estimator, X, y, candidates, steps, step_keys, folds, feature_kernel)
+
+
+def _first_step_settings(estimator, candidates):
+    """The first step once per distinct setting, ``({key: (step, kind)}, key per candidate)``.
+
+    None when the shortcut does not apply: not a pipeline (or one with ``memory``), a grid
+    key that names no step, or a first-step setting without a declared shareable kind.
+    """
+    if not (isinstance(estimator, Pipeline) and len(estimator.steps) >= 2):
+        return None
+    if estimator.memory is not None:
+        return None
+    name, first = estimator.steps[0]
+    prefix = name + "__"
+    rest_names = {n for n, _ in estimator.steps[1:]}
+    for cand in candidates:
+        for key in cand:
+            owner = key.split("__", 1)[0] if "__" in key else None
+            if owner != name and owner not in rest_names:
+                return None
+    steps = {}
+    step_keys = []  # per candidate, the key of its first-step setting in ``steps``
+    for cand in candidates:
+        fparams = {k[len(prefix) :]: v for k, v in cand.items() if k.startswith(prefix)}
+        key = joblib.hash(sorted(fparams.items()))
+        step_keys.append(key)
+        if key not in steps:
+            step = clone(first).set_params(**fparams)
+            kind = _first_step_kind(step)
+            if kind is None:
+                return None
+            steps[key] = (step, kind)
+    return steps, step_keys
+
+
+def _take_feature_kernel(estimator, steps, candidates):
+    """Split off a feature kernel after a row-wise first step: ``(pipeline, kernel or None)``."""
+    # A kernel on the features of a row-wise first step (e.g. exp-chi2 on bag-of-contacts
+    # features) whose values are deterministic per pair is shared too, as a Gram matrix.
+    feature_kernel = None
+    if len(estimator.steps) >= 3 and all(kind == "rowwise" for _, kind in steps.values()):
+        second_name, second = estimator.steps[1]
+        untouched = not any(k.startswith(second_name + "__") for c in candidates for k in c)
+        if get_contact_tags(second).feature_kernel and untouched:
+            feature_kernel = second
+            estimator = Pipeline([estimator.steps[0], *estimator.steps[2:]])
+    return estimator, feature_kernel
+
+
+def _score_candidates(estimator, X, y, candidates, steps, step_keys, folds, feature_kernel):
+    """Inner cross-validation scores of every candidate; ``(best, params, score)`` or None.
+
+    None when computing a first-step output fails (then ``GridSearchCV`` handles it).
+    """
+    name = estimator.steps[0][0]
+    prefix = name + "__"
+    if len(estimator.steps) == 2:
+        # A single remaining step is fitted bare: the same model without Pipeline overhead.
+        last_name, rest = estimator.steps[1]
+        strip = len(last_name) + 2
+    else:
+        rest, strip = Pipeline(estimator.steps[1:]), 0
+    plain_accuracy = _scores_by_accuracy(rest)
+    reuse = not _has_warm_start(rest)
+    outputs = {}
+    scores = np.empty((len(candidates), len(folds)))
+    for c, (cand, key) in enumerate(zip(candidates, step_keys)):
+        rparams = {k[strip:]: v for k, v in cand.items() if not k.startswith(prefix)}
+        step, kind = steps[key]
+        if key not in outputs:
+            try:
+                if kind == "pairwise":
+                    outputs[key] = step.fit_transform(X)
+                elif feature_kernel is not None:
+                    features = step.fit(X).transform(X)
+                    outputs[key] = clone(feature_kernel).fit_transform(features)
+                else:
+                    outputs[key] = step.fit(X).transform(X)
+            except Exception:
+                # Let GridSearchCV handle (score, warn about or raise) a failing setting.
+                return None
+        Z = outputs[key]
+        if feature_kernel is not None:
+            kind = "pairwise"
+        model = clone(rest).set_params(**clone(rparams, safe=False)) if reuse else None
+        for f, (tr, te) in enumerate(folds):
+            if not reuse:
+                model = clone(rest).set_params(**clone(rparams, safe=False))
+            if kind == "pairwise":
+                Z_tr, Z_te = Z[np.ix_(tr, tr)], Z[np.ix_(te, tr)]
+            else:
+                Z_tr, Z_te = _safe_indexing(Z, tr), _safe_indexing(Z, te)
+            try:
+                model.fit(Z_tr, y[tr])
+                if plain_accuracy:
+                    # What ClassifierMixin.score (accuracy_score) returns, without its checks.
+                    scores[c, f] = float(np.average(model.predict(Z_te) == y[te]))
+                else:
+                    scores[c, f] = model.score(Z_te, y[te])
+            except Exception as exc:  # GridSearchCV's error_score=np.nan behaviour
+                warnings.warn(
+                    f"Fitting candidate {cand} failed on an inner fold ({exc!r}); its score "
+                    "is set to NaN.",
+                    FitFailedWarning,
+                    stacklevel=2,
+                )
+                scores[c, f] = np.nan
+    means = np.average(scores, axis=1)
+    if np.all(np.isnan(means)):
+        best = 0
+    else:
+        best = int(np.argmax(np.where(np.isnan(means), -np.inf, means)))
+    return best, candidates[best], float(means[best])
