@@ -21,10 +21,14 @@ from sklearn.model_selection import (
 )
 from sklearn.pipeline import make_pipeline
 
-import skcontact.model_selection as ms
 from skcontact._contact_sets import ContactSets, check_contact_sets
 from skcontact._estimator import ContactTags
-from skcontact.model_selection import LearningCurveResult, contact_learning_curve
+from skcontact.model_selection import (
+    LearningCurveResult,
+    _learning_curve,
+    _search,
+    contact_learning_curve,
+)
 
 MAX_SEED = 2**31 - 1
 
@@ -277,7 +281,7 @@ def test_inner_splitter_receives_original_rows_as_groups():
 
 
 def test_draw_cap_raises_clear_error(monkeypatch):
-    monkeypatch.setattr(ms, "_MAX_DRAWS", 1)
+    monkeypatch.setattr(_learning_curve, "_MAX_DRAWS", 1)
     X, y = _indexed_data(400, 2, seed=0)
     with pytest.raises(ValueError, match=r"Could not draw a training set of size 2 .* 1 attempts"):
         contact_learning_curve(
@@ -615,8 +619,6 @@ def _shared_step_estimators():
 
 @pytest.mark.parametrize("name", ["bhattacharyya", "nel", "expchi2", "bof"])
 def test_shared_first_step_search_equals_gridsearchcv(name, monkeypatch):
-    from skcontact import model_selection as ms
-
     X, y = _contact_problem()
     estimator, grid = _shared_step_estimators()[name]
     kwargs = dict(
@@ -624,7 +626,7 @@ def test_shared_first_step_search_equals_gridsearchcv(name, monkeypatch):
     )
     candidates = list(ParameterGrid(grid))
     # The shortcut applies to these pipelines ...
-    shortcut = ms._shared_first_step_search(
+    shortcut = _search._shared_first_step_search(
         estimator, X[:30], y[:30], candidates, StratifiedKFold(3), None
     )
     assert shortcut is not None
@@ -632,9 +634,9 @@ def test_shared_first_step_search_equals_gridsearchcv(name, monkeypatch):
     assert shortcut[0] == gs.best_index_
     assert shortcut[2] == gs.best_score_
     # ... and the protocol gives identical curves and selections with and without it.
-    fast = ms.contact_learning_curve(estimator, X, y, **kwargs)
-    monkeypatch.setattr(ms, "_FAST_SEARCH", False)
-    slow = ms.contact_learning_curve(estimator, X, y, **kwargs)
+    fast = contact_learning_curve(estimator, X, y, **kwargs)
+    monkeypatch.setattr(_learning_curve, "_FAST_SEARCH", False)
+    slow = contact_learning_curve(estimator, X, y, **kwargs)
     np.testing.assert_array_equal(fast.per_sample_accuracy, slow.per_sample_accuracy)
     assert [r["params"] for r in fast.selected_params] == [
         r["params"] for r in slow.selected_params
@@ -649,14 +651,16 @@ def test_shared_first_step_search_declines_other_estimators():
     from sklearn.pipeline import make_pipeline
 
     from skcontact import BagOfContacts
-    from skcontact import model_selection as ms
 
     X, y = _contact_problem()
     learned = make_pipeline(BagOfContacts(n_words=4, random_state=0), LogisticRegression())
     grid = list(ParameterGrid({"bagofcontacts__sigma_p": [0.01, 0.02]}))
-    assert ms._shared_first_step_search(learned, X, y, grid, StratifiedKFold(3), None) is None
+    assert _search._shared_first_step_search(learned, X, y, grid, StratifiedKFold(3), None) is None
     plain = LogisticRegression()
-    assert ms._shared_first_step_search(plain, X, y, [{"C": 1.0}], StratifiedKFold(3), None) is None
+    assert (
+        _search._shared_first_step_search(plain, X, y, [{"C": 1.0}], StratifiedKFold(3), None)
+        is None
+    )
 
 
 def test_shared_first_step_search_defers_failing_settings_to_gridsearchcv():
@@ -665,7 +669,9 @@ def test_shared_first_step_search_defers_failing_settings_to_gridsearchcv():
     X, y = _contact_problem()
     estimator = make_pipeline(BhattacharyyaKernel(), KernelLogisticRegression())
     grid = list(ParameterGrid({"bhattacharyyakernel__sigma_p": [0.01, -1.0]}))
-    assert ms._shared_first_step_search(estimator, X, y, grid, StratifiedKFold(3), None) is None
+    assert (
+        _search._shared_first_step_search(estimator, X, y, grid, StratifiedKFold(3), None) is None
+    )
 
 
 # ------------------------------------------- the shortcut follows declared tags, not classes
@@ -751,7 +757,7 @@ def test_shortcut_follows_declared_tags_and_equals_gridsearchcv(name, monkeypatc
     X, y = _contact_problem()
     estimator, grid = _tagged_estimators()[name]
     candidates = list(ParameterGrid(grid))
-    shortcut = ms._shared_first_step_search(
+    shortcut = _search._shared_first_step_search(
         estimator, X[:30], y[:30], candidates, StratifiedKFold(3), None
     )
     assert shortcut is not None
@@ -761,9 +767,9 @@ def test_shortcut_follows_declared_tags_and_equals_gridsearchcv(name, monkeypatc
     kwargs = dict(
         train_sizes=[12, 30], n_resamples=2, cv=3, param_grid=grid, inner_cv=3, random_state=1
     )
-    fast = ms.contact_learning_curve(estimator, X, y, **kwargs)
-    monkeypatch.setattr(ms, "_FAST_SEARCH", False)
-    slow = ms.contact_learning_curve(estimator, X, y, **kwargs)
+    fast = contact_learning_curve(estimator, X, y, **kwargs)
+    monkeypatch.setattr(_learning_curve, "_FAST_SEARCH", False)
+    slow = contact_learning_curve(estimator, X, y, **kwargs)
     np.testing.assert_array_equal(fast.per_sample_accuracy, slow.per_sample_accuracy)
     assert [r["params"] for r in fast.selected_params] == [
         r["params"] for r in slow.selected_params
@@ -779,9 +785,9 @@ def test_shortcut_declines_a_kernel_without_declared_tags():
     X, y = _contact_problem()
     untagged = make_pipeline(_MeanRBFSetKernel(), KernelLogisticRegression())
     grid = list(ParameterGrid({"_meanrbfsetkernel__gamma": [10.0, 1000.0]}))
-    assert ms._shared_first_step_search(untagged, X, y, grid, StratifiedKFold(3), None) is None
+    assert _search._shared_first_step_search(untagged, X, y, grid, StratifiedKFold(3), None) is None
     inexact = make_pipeline(_TaggedSetKernel(), KernelLogisticRegression())
     inexact.steps[0][1].__skcontact_tags__ = lambda: ContactTags(set_kernel=True)
-    assert ms._first_step_kind(inexact.steps[0][1]) is None
-    assert ms._first_step_kind(_TaggedSetKernel()) == "pairwise"
-    assert ms._first_step_kind(_MeanFeatures()) == "rowwise"
+    assert _search._first_step_kind(inexact.steps[0][1]) is None
+    assert _search._first_step_kind(_TaggedSetKernel()) == "pairwise"
+    assert _search._first_step_kind(_MeanFeatures()) == "rowwise"

@@ -97,7 +97,7 @@ def test_learning_curve_reports_size_fold_and_resample(monkeypatch):
     def to_stream(progress, total, desc="progress"):
         return original(progress, total, desc, stream=stream, clock=lambda: 0.0)
 
-    monkeypatch.setattr("skcontact.model_selection.make_progress", to_stream)
+    monkeypatch.setattr("skcontact.model_selection._learning_curve.make_progress", to_stream)
     rng = np.random.RandomState(0)
     X = np.r_[rng.normal(-1, 1, (10, 2)), rng.normal(1, 1, (10, 2))]
     y = np.repeat([0, 1], 10)
