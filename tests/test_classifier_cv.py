@@ -264,3 +264,14 @@ def test_single_sample_class_fits_the_middle_of_the_first_grid():
     }
     assert np.isnan(clf.best_score_) and clf.search_ is None
     assert clf.predict(X).shape == (20,)
+
+
+def test_contact_input_formats_and_width_mismatch():
+    X, y = _count_problem(40, 10)
+    cs = ContactSets.from_list(X)
+    clf = ContactClassifierCV(representations=REPS, param_grid=SMALL, random_state=0).fit(X, y)
+    expected = clf.decision_function(X)
+    np.testing.assert_allclose(clf.decision_function(cs.to_padded()), expected, atol=1e-12)
+    np.testing.assert_allclose(clf.decision_function(cs[np.arange(40)]), expected, atol=1e-12)
+    with pytest.raises(ValueError):
+        clf.predict([x[:, :3] for x in X])
