@@ -50,7 +50,7 @@ def test_reproduce_lifting_quick_table_has_all_conditions(tmp_path, capsys):
     out = tmp_path / "r"
     assert main(["reproduce", "lifting", "--quick", "--output", str(out), "--no-progress"]) == 0
     printed = capsys.readouterr().out
-    for condition in ("Hand-Pos", "Hand-PosNorm", "Obj-Pos", "Obj-PosNorm"):
+    for condition in ("Hand-Pos", "Hand-PosNorm", "Obj-Pos", "Obj-PosNorm", "Recommended"):
         assert condition in printed
     data = json.loads((out / "lifting.json").read_text())
     for curve in data["curves"].values():

@@ -33,6 +33,41 @@ def gram_cache_for(n_samples, n_settings, *, floor=512 * 2**20):
         set_cache_limit(previous)
 
 
+#: Rows reported beside the paper's methods (not in the paper).
+BEYOND_PAPER = ("Recommended", "SVM summary")
+
+
+def beyond_paper_methods(X_with_metadata, X_in_frame, *, random_state, search="grid"):
+    """The recommended classifier and the summary-feature SVM as (estimator, X, grid) triples.
+
+    ``ContactClassifierCV`` gets the contacts with their frame metadata and chooses the frame
+    itself; the SVM (count, mean and covariance features, standardised, RBF ``SVC``) gets the
+    contacts in the paper's frame of the experiment.
+    """
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+    from sklearn.svm import SVC
+
+    from .. import ContactClassifierCV, ContactSummaryFeatures
+
+    svm_grid = {
+        "svc__C": [0.3, 1.0, 3.0, 10.0, 30.0, 100.0],
+        "svc__gamma": [0.003, 0.01, 0.03, 0.1, 0.3],
+    }
+    return {
+        "Recommended": (
+            ContactClassifierCV(search=search, random_state=random_state),
+            X_with_metadata,
+            None,
+        ),
+        "SVM summary": (
+            make_pipeline(ContactSummaryFeatures(), StandardScaler(), SVC()),
+            X_in_frame,
+            svm_grid,
+        ),
+    }
+
+
 def iso_param_grid(prefix, sigma_p=PAPER_SIGMA_P, sigma_n=PAPER_SIGMA_N):
     """GridSearchCV grid over ``<prefix>__sigma_p`` x ``<prefix>__sigma_n``."""
     return {f"{prefix}__sigma_p": list(sigma_p), f"{prefix}__sigma_n": list(sigma_n)}

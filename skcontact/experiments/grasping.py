@@ -11,7 +11,9 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
 from ._common import (
+    BEYOND_PAPER,
     accuracy_at,
+    beyond_paper_methods,
     curves_data,
     gram_cache_for,
     iso_param_grid,
@@ -174,8 +176,18 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
     dictionary = dictionary_from_all_contacts(X, random_state=random_state)
     cv = StratifiedKFold(folds, shuffle=True, random_state=random_state)
     with gram_cache_for(n_samples, len(grid_p) * len(grid_n)):
+        rows = methods(X, dictionary=dictionary, grid_p=grid_p, grid_n=grid_n)
+        # successive halving keeps the recommended classifier's searches practical at 1000
+        rows.update(
+            beyond_paper_methods(
+                data.contacts_object,
+                X,
+                random_state=random_state,
+                search="grid" if quick else "halving",
+            )
+        )
         curves, seconds = run_learning_curves(
-            methods(X, dictionary=dictionary, grid_p=grid_p, grid_n=grid_n),
+            rows,
             y,
             train_sizes=sizes,
             cv=cv,
@@ -211,7 +223,9 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
         )
     )
     hist_sizes = [s for s in sizes if 10 <= s <= 100]
-    histograms = hyperparameter_histograms(curves, hist_sizes)
+    histograms = hyperparameter_histograms(
+        {k: c for k, c in curves.items() if k not in BEYOND_PAPER}, hist_sizes
+    )
     result.tables.append(
         (
             f"Selected hyperparameters (counts over fits at sizes {hist_sizes}):",

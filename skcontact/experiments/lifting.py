@@ -10,6 +10,7 @@ from sklearn.pipeline import make_pipeline
 from ._common import (
     PAPER_SIGMA_N,
     PAPER_SIGMA_P,
+    beyond_paper_methods,
     learning_curve_result,
     run_learning_curves,
 )
@@ -85,6 +86,9 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
         if X.n_features > 3:
             grid["bhattacharyyakernel__sigma_n"] = list(grid_n)
         methods[name] = (estimator, X, grid)
+    methods.update(
+        beyond_paper_methods(data.contacts, methods["Obj-PosNorm"][1], random_state=random_state)
+    )
     cv = StratifiedKFold(folds, shuffle=True, random_state=random_state)
     curves, seconds = run_learning_curves(
         methods,

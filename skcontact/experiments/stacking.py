@@ -7,7 +7,7 @@ import time
 from sklearn.model_selection import StratifiedKFold
 from sklearn.pipeline import make_pipeline
 
-from ._common import learning_curve_result, run_learning_curves
+from ._common import beyond_paper_methods, learning_curve_result, run_learning_curves
 
 #: The stacking grids of the paper (Section 3.3.1): zero included, positions in metres.
 STACKING_SIGMA_P = (0.0, 0.005, 0.01, 0.025, 0.05, 0.10)
@@ -79,8 +79,10 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
     else:
         sizes, folds, resamples = [5, 10, 20, 30, 40, 54], 10, 25
     cv = StratifiedKFold(folds, shuffle=True, random_state=random_state)
+    methods = _methods(X, klr_c=10.0)
+    methods.update(beyond_paper_methods(data.contacts, X, random_state=random_state))
     curves, seconds = run_learning_curves(
-        _methods(X, klr_c=10.0),
+        methods,
         y,
         train_sizes=sizes,
         cv=cv,
