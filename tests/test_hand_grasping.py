@@ -179,13 +179,14 @@ def test_rebuilt_trial_equals_dataset_row(tmp_path):
 
 
 def test_bad_arguments():
-    with pytest.raises(ValueError, match="hand must be 'jaco'"):
+    with pytest.raises(ValueError, match="'hand' parameter"):
         make_hand_grasping(hand="barrett", n_samples=2)
     with pytest.raises(ValueError, match="Unknown object"):
         make_hand_grasping(n_samples=2, objects=["teapot"])
     with pytest.raises(ValueError, match="n_samples"):
         make_hand_grasping(n_samples=0)
-    with pytest.raises(TypeError, match="random_state must be an int"):
+    # the cache is keyed by the seed, so it must be an int (not a RandomState)
+    with pytest.raises(TypeError, match="'random_state' parameter"):
         make_hand_grasping(n_samples=2, random_state=np.random.RandomState(0))
     with pytest.raises(ValueError, match="shape \\(8,\\)"):
         GraspApproach.from_array(np.zeros(3))

@@ -9,13 +9,16 @@ from __future__ import annotations
 
 import hashlib
 import json
+import numbers
 import os
 import time
 
 import numpy as np
 from sklearn.utils import Bunch, check_random_state
+from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
 from .._contact_sets import ContactSets
+from ._base import _POSITIVE_INT
 from ._jaco import FRICTION, TRAINING_OBJECTS, JacoGraspScene, _check_object
 
 __all__ = ["make_hand_grasping"]
@@ -87,6 +90,19 @@ def _simulate(objects, n_samples, random_state, progress=None):
     return names, rows, float(np.mean(times)) if times else 0.0
 
 
+@validate_params(
+    {
+        "hand": [StrOptions({"jaco"})],
+        "n_samples": [_POSITIVE_INT],
+        "objects": ["array-like", None],
+        "random_state": [Interval(numbers.Integral, 0, 2**32 - 1, closed="both")],
+        "return_X_y": ["boolean"],
+        "return_forces": ["boolean"],
+        "data_home": [str, os.PathLike, None],
+        "cache": ["boolean"],
+    },
+    prefer_skip_nested_validation=True,
+)
 def make_hand_grasping(
     hand="jaco",
     n_samples=200,
@@ -146,21 +162,11 @@ def make_hand_grasping(
     >>> data = make_hand_grasping(n_samples=4, random_state=0)  # doctest: +SKIP
     >>> data.contacts.metadata["object"][:2]  # doctest: +SKIP
     """
-    if hand != "jaco":
-        raise ValueError(f"hand must be 'jaco' (the only hand available), got {hand!r}.")
-    from ._base import _check_positive_int
-
-    n_samples = _check_positive_int(n_samples, "n_samples")
     objects = list(TRAINING_OBJECTS if objects is None else objects)
     if not objects:
         raise ValueError("objects must name at least one object of HAND_OBJECTS.")
     for name in objects:
         _check_object(name)
-    if not isinstance(random_state, int | np.integer) or isinstance(random_state, bool):
-        raise TypeError(
-            "random_state must be an int for make_hand_grasping (the cache is keyed by it), "
-            f"got {type(random_state).__name__}."
-        )
     key = {
         "version": _CACHE_VERSION,
         "hand": hand,

@@ -11,9 +11,11 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
 from ._common import (
+    BEYOND_PAPER,
     STAND_IN,
     accuracy_at,
     agg_pyplot,
+    beyond_paper_methods,
     curve_work,
     curves_data,
     gram_cache_for,
@@ -146,7 +148,7 @@ def _save_histogram_figure(histograms, grid_p, grid_n, path):
 def expected_work(quick):
     """One line: the size of the work of :func:`run`."""
     n_samples, folds, resamples, sizes, _ = SETTINGS[bool(quick)]
-    return f"{n_samples} grasps; " + curve_work(4, len(sizes), folds, resamples)
+    return f"{n_samples} grasps; " + curve_work(4 + len(BEYOND_PAPER), len(sizes), folds, resamples)
 
 
 def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_results", progress=None):
@@ -185,8 +187,18 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
     dictionary = dictionary_from_all_contacts(X, random_state=random_state)
     cv = StratifiedKFold(folds, shuffle=True, random_state=random_state)
     with gram_cache_for(n_samples, len(grid_p) * len(grid_n)):
+        rows = methods(X, dictionary=dictionary, grid_p=grid_p, grid_n=grid_n)
+        # successive halving keeps the recommended classifier's searches practical at 1000
+        rows.update(
+            beyond_paper_methods(
+                data.contacts_object,
+                X,
+                random_state=random_state,
+                search="grid" if quick else "halving",
+            )
+        )
         curves, seconds = run_learning_curves(
-            methods(X, dictionary=dictionary, grid_p=grid_p, grid_n=grid_n),
+            rows,
             y,
             train_sizes=sizes,
             cv=cv,
@@ -222,7 +234,9 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
         )
     )
     hist_sizes = [s for s in sizes if 10 <= s <= 100]
-    histograms = hyperparameter_histograms(curves, hist_sizes)
+    histograms = hyperparameter_histograms(
+        {k: c for k, c in curves.items() if k not in BEYOND_PAPER}, hist_sizes
+    )
     result.tables.append(
         (
             f"Selected hyperparameters (counts over fits at sizes {hist_sizes}):",

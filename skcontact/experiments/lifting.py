@@ -8,9 +8,11 @@ from sklearn.model_selection import StratifiedKFold
 from sklearn.pipeline import make_pipeline
 
 from ._common import (
+    BEYOND_PAPER,
     PAPER_SIGMA_N,
     PAPER_SIGMA_P,
     STAND_IN,
+    beyond_paper_methods,
     curve_work,
     learning_curve_result,
     run_learning_curves,
@@ -54,7 +56,7 @@ def conditions(contacts):
 def expected_work(quick):
     """One line: the size of the work of :func:`run`."""
     sizes, folds, resamples = SETTINGS[bool(quick)]
-    return curve_work(4, len(sizes), folds, resamples)
+    return curve_work(4 + len(BEYOND_PAPER), len(sizes), folds, resamples)
 
 
 def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_results", progress=None):
@@ -98,6 +100,9 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
         if X.n_features > 3:
             grid["bhattacharyyakernel__sigma_n"] = list(grid_n)
         methods[name] = (estimator, X, grid)
+    methods.update(
+        beyond_paper_methods(data.contacts, methods["Obj-PosNorm"][1], random_state=random_state)
+    )
     cv = StratifiedKFold(folds, shuffle=True, random_state=random_state)
     curves, seconds = run_learning_curves(
         methods,

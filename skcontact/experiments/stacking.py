@@ -7,7 +7,14 @@ import time
 from sklearn.model_selection import StratifiedKFold
 from sklearn.pipeline import make_pipeline
 
-from ._common import STAND_IN, curve_work, learning_curve_result, run_learning_curves
+from ._common import (
+    BEYOND_PAPER,
+    STAND_IN,
+    beyond_paper_methods,
+    curve_work,
+    learning_curve_result,
+    run_learning_curves,
+)
 
 #: The stacking grids of the paper (Section 3.3.1): zero included, positions in metres.
 STACKING_SIGMA_P = (0.0, 0.005, 0.01, 0.025, 0.05, 0.10)
@@ -54,7 +61,7 @@ def _methods(X, klr_c):
 def expected_work(quick):
     """One line: the size of the work of :func:`run`."""
     sizes, folds, resamples = SETTINGS[bool(quick)]
-    return curve_work(3, len(sizes), folds, resamples)
+    return curve_work(3 + len(BEYOND_PAPER), len(sizes), folds, resamples)
 
 
 def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_results", progress=None):
@@ -88,8 +95,10 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
     y = data.target
     sizes, folds, resamples = SETTINGS[bool(quick)]
     cv = StratifiedKFold(folds, shuffle=True, random_state=random_state)
+    methods = _methods(X, klr_c=10.0)
+    methods.update(beyond_paper_methods(data.contacts, X, random_state=random_state))
     curves, seconds = run_learning_curves(
-        _methods(X, klr_c=10.0),
+        methods,
         y,
         train_sizes=sizes,
         cv=cv,
