@@ -128,6 +128,14 @@ def build_parser():
         help="folder for results and figures",
     )
     rep.add_argument("--no-progress", action="store_true", help="hide progress reports")
+    rep.add_argument(
+        "--beyond-paper",
+        action="store_true",
+        help=(
+            "also run the recommended classifier and the summary-feature SVM in the full "
+            "protocol (always on with --quick; multiplies the full run time)"
+        ),
+    )
     rep.set_defaults(parser=rep)
     return parser
 
@@ -179,6 +187,7 @@ def main(argv=None):
             random_state=args.random_state,
             output_dir=args.output,
             progress=False if args.no_progress else True,
+            beyond_paper=True if args.beyond_paper else None,
         )
         path = result.write_json(args.output)
         print(result.render())

@@ -200,3 +200,29 @@ def test_every_experiment_states_its_dataset_and_work(name):
         assert first.startswith(f"=== {name}: starting") and "expected work: " in first
         assert second == f"Dataset: {module.DATASET}"
     assert module.expected_work(True) != module.expected_work(False)
+
+
+def test_beyond_paper_reaches_only_the_experiments_that_take_it(monkeypatch):
+    import types
+
+    import skcontact.experiments as experiments
+
+    seen = {}
+
+    def with_rows(*, quick=False, beyond_paper=None):
+        seen["with"] = beyond_paper
+
+    def without_rows(*, quick=False):
+        seen["without"] = quick
+
+    fakes = {
+        "a": types.SimpleNamespace(run=with_rows),
+        "b": types.SimpleNamespace(run=without_rows),
+    }
+    monkeypatch.setattr(experiments, "_module", fakes.__getitem__)
+    experiments.run_experiment("a", quick=False, beyond_paper=True)
+    experiments.run_experiment("b", quick=True, beyond_paper=True)
+    assert seen == {"with": True, "without": True}
+    args = build_parser().parse_args(["reproduce", "grasping", "--beyond-paper"])
+    assert args.beyond_paper is True
+    assert build_parser().parse_args(["reproduce", "grasping"]).beyond_paper is False

@@ -6,6 +6,7 @@ the result tables beside the paper's figures and writes the JSON results and PNG
 """
 
 from importlib import import_module
+from inspect import signature
 
 from .._progress import progress_label
 from ._report import ExperimentResult
@@ -35,7 +36,8 @@ def run_experiment(name, **options):
     name : str
         One of :data:`EXPERIMENTS`.
     **options
-        ``quick``, ``n_jobs``, ``random_state``, ``output_dir``, ``progress``.
+        ``quick``, ``n_jobs``, ``random_state``, ``output_dir``, ``progress`` and, for
+        grasping, lifting and stacking, ``beyond_paper``.
 
     Returns
     -------
@@ -43,6 +45,11 @@ def run_experiment(name, **options):
         Tables, reference figures, data and figure paths.
     """
     module = _module(name)
+    if (
+        options.get("beyond_paper") is None
+        or "beyond_paper" not in signature(module.run).parameters
+    ):
+        options.pop("beyond_paper", None)  # only the experiments with beyond-paper rows take it
     with progress_label(name):
         return module.run(**options)
 
@@ -67,7 +74,7 @@ def experiment_header(name, *, quick=False):
     --------
     >>> from skcontact.experiments import experiment_header
     >>> print(experiment_header("stacking", quick=True).splitlines()[0])
-    === stacking: starting (quick), expected work: 3 methods x 2 sizes x 3 folds x 3 resamples = 54 classifiers (each after its inner grid search)
+    === stacking: starting (quick), expected work: 5 methods x 2 sizes x 3 folds x 3 resamples = 90 classifiers (each after its inner grid search)
     """
     module = _module(name)
     mode = "quick" if quick else "full"

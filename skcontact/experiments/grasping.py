@@ -148,10 +148,20 @@ def _save_histogram_figure(histograms, grid_p, grid_n, path):
 def expected_work(quick):
     """One line: the size of the work of :func:`run`."""
     n_samples, folds, resamples, sizes, _ = SETTINGS[bool(quick)]
-    return f"{n_samples} grasps; " + curve_work(4 + len(BEYOND_PAPER), len(sizes), folds, resamples)
+    return f"{n_samples} grasps; " + curve_work(
+        4 + (len(BEYOND_PAPER) if quick else 0), len(sizes), folds, resamples
+    )
 
 
-def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_results", progress=None):
+def run(
+    *,
+    quick=False,
+    n_jobs=None,
+    random_state=0,
+    output_dir="skcontact_results",
+    progress=None,
+    beyond_paper=None,
+):
     """Re-run the grasping experiment on :func:`skcontact.datasets.make_grasping`.
 
     Parameters
@@ -167,6 +177,11 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
         Folder for the figures.
     progress : bool or None, default=None
         Progress bar setting passed to the protocol.
+    beyond_paper : bool, default=None
+        Add the two rows beyond the paper: the recommended classifier
+        (:class:`~skcontact.ContactClassifierCV`) and the summary-feature SVM. None means with
+        ``quick`` only: in the full protocol the recommended classifier's own inner searches
+        multiply the run time (hours for grasping), so pass True to include them.
 
     Returns
     -------
@@ -189,14 +204,15 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
     with gram_cache_for(n_samples, len(grid_p) * len(grid_n)):
         rows = methods(X, dictionary=dictionary, grid_p=grid_p, grid_n=grid_n)
         # successive halving keeps the recommended classifier's searches practical at 1000
-        rows.update(
-            beyond_paper_methods(
-                data.contacts_object,
-                X,
-                random_state=random_state,
-                search="grid" if quick else "halving",
+        if quick if beyond_paper is None else beyond_paper:
+            rows.update(
+                beyond_paper_methods(
+                    data.contacts_object,
+                    X,
+                    random_state=random_state,
+                    search="grid" if quick else "halving",
+                )
             )
-        )
         curves, seconds = run_learning_curves(
             rows,
             y,

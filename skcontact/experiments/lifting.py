@@ -56,10 +56,18 @@ def conditions(contacts):
 def expected_work(quick):
     """One line: the size of the work of :func:`run`."""
     sizes, folds, resamples = SETTINGS[bool(quick)]
-    return curve_work(4 + len(BEYOND_PAPER), len(sizes), folds, resamples)
+    return curve_work(4 + (len(BEYOND_PAPER) if quick else 0), len(sizes), folds, resamples)
 
 
-def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_results", progress=None):
+def run(
+    *,
+    quick=False,
+    n_jobs=None,
+    random_state=0,
+    output_dir="skcontact_results",
+    progress=None,
+    beyond_paper=None,
+):
     """Re-run the lifting experiment on :func:`skcontact.datasets.make_lifting`.
 
     Parameters
@@ -74,6 +82,11 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
         Folder for the figure.
     progress : bool or None, default=None
         Progress bar setting passed to the protocol.
+    beyond_paper : bool, default=None
+        Add the two rows beyond the paper: the recommended classifier
+        (:class:`~skcontact.ContactClassifierCV`) and the summary-feature SVM. None means with
+        ``quick`` only: in the full protocol the recommended classifier's own inner searches
+        multiply the run time (hours for grasping), so pass True to include them.
 
     Returns
     -------
@@ -100,9 +113,12 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
         if X.n_features > 3:
             grid["bhattacharyyakernel__sigma_n"] = list(grid_n)
         methods[name] = (estimator, X, grid)
-    methods.update(
-        beyond_paper_methods(data.contacts, methods["Obj-PosNorm"][1], random_state=random_state)
-    )
+    if quick if beyond_paper is None else beyond_paper:
+        methods.update(
+            beyond_paper_methods(
+                data.contacts, methods["Obj-PosNorm"][1], random_state=random_state
+            )
+        )
     cv = StratifiedKFold(folds, shuffle=True, random_state=random_state)
     curves, seconds = run_learning_curves(
         methods,

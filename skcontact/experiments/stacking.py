@@ -61,10 +61,18 @@ def _methods(X, klr_c):
 def expected_work(quick):
     """One line: the size of the work of :func:`run`."""
     sizes, folds, resamples = SETTINGS[bool(quick)]
-    return curve_work(3 + len(BEYOND_PAPER), len(sizes), folds, resamples)
+    return curve_work(3 + (len(BEYOND_PAPER) if quick else 0), len(sizes), folds, resamples)
 
 
-def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_results", progress=None):
+def run(
+    *,
+    quick=False,
+    n_jobs=None,
+    random_state=0,
+    output_dir="skcontact_results",
+    progress=None,
+    beyond_paper=None,
+):
     """Re-run the stacking experiment on :func:`skcontact.datasets.make_stacking`.
 
     Parameters
@@ -79,6 +87,11 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
         Folder for the figure.
     progress : bool or None, default=None
         Progress bar setting passed to the protocol.
+    beyond_paper : bool, default=None
+        Add the two rows beyond the paper: the recommended classifier
+        (:class:`~skcontact.ContactClassifierCV`) and the summary-feature SVM. None means with
+        ``quick`` only: in the full protocol the recommended classifier's own inner searches
+        multiply the run time (hours for grasping), so pass True to include them.
 
     Returns
     -------
@@ -96,7 +109,8 @@ def run(*, quick=False, n_jobs=None, random_state=0, output_dir="skcontact_resul
     sizes, folds, resamples = SETTINGS[bool(quick)]
     cv = StratifiedKFold(folds, shuffle=True, random_state=random_state)
     methods = _methods(X, klr_c=10.0)
-    methods.update(beyond_paper_methods(data.contacts, X, random_state=random_state))
+    if quick if beyond_paper is None else beyond_paper:
+        methods.update(beyond_paper_methods(data.contacts, X, random_state=random_state))
     curves, seconds = run_learning_curves(
         methods,
         y,
