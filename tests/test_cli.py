@@ -154,6 +154,7 @@ def test_new_nested_output_folder_is_accepted(tmp_path, monkeypatch, capsys):
                 "random_state": 0,
                 "output_dir": str(out),
                 "progress": True,
+                "beyond_paper": None,
             },
         )
     ]
