@@ -16,6 +16,7 @@ scikit-learn transformer :class:`ContactFrameAligner`.
 
 from __future__ import annotations
 
+import copy
 import numbers
 import warnings
 from typing import ClassVar
@@ -36,6 +37,30 @@ GRAVITY = np.array([0.0, 0.0, -1.0])
 
 _ORTHONORMAL_TOL = 1e-6
 _UNIT_TOL = 1e-6  # as in the extractors: relative error on a normal's length
+
+
+def _same_value(a, b):
+    """Whether two parameter values are equal with the same types, dtypes and layout.
+
+    Conservative: ``True`` only when ``joblib.hash`` of both is necessarily the same (so a
+    remembered hash may be reused); anything unusual (NaN, unknown types) gives ``False``.
+    """
+    if type(a) is not type(b):
+        return False
+    if a is None or isinstance(a, str | bool | numbers.Number):
+        return bool(a == b)
+    if isinstance(a, list | tuple):
+        return len(a) == len(b) and all(_same_value(u, v) for u, v in zip(a, b, strict=True))
+    if isinstance(a, np.ndarray):
+        return (
+            a.dtype == b.dtype
+            and a.dtype != object
+            and a.shape == b.shape
+            and a.flags.c_contiguous == b.flags.c_contiguous
+            and a.flags.f_contiguous == b.flags.f_contiguous
+            and bool(np.array_equal(a, b))
+        )
+    return False
 
 
 # ---------------------------------------------------------------------------- geometry
@@ -298,7 +323,24 @@ def _default_columns(d):
     )
 
 
+# Resolved default columns per number of features d; transform needs them several times per
+# call. Explicit columns (lists, arrays, tuples) are resolved and checked every time.
+_RESOLVED_COLUMNS = {}
+
+
 def _resolve_columns(position_columns, direction_columns, d):
+    if position_columns is not None or direction_columns is not None or type(d) is not int:
+        return _resolve_columns_uncached(position_columns, direction_columns, d)
+    known = _RESOLVED_COLUMNS.get(d)
+    if known is None:
+        known = _resolve_columns_uncached(position_columns, direction_columns, d)
+        for array in known:
+            array.setflags(write=False)
+        _RESOLVED_COLUMNS[d] = known
+    return known
+
+
+def _resolve_columns_uncached(position_columns, direction_columns, d):
     default_pos, default_dir = (
         _default_columns(d)
         if (position_columns is None or direction_columns is None)
@@ -324,6 +366,11 @@ def _resolve_columns(position_columns, direction_columns, d):
     if np.unique(used).size != used.size:
         raise ValueError(f"position_columns and direction_columns overlap: {used.tolist()}.")
     return pos.astype(np.int64), dirs.astype(np.int64)
+
+
+def _tag(params):
+    """Provenance tag of the aligner's output (a hash of its parameters)."""
+    return "ContactFrameAligner:" + joblib.hash(params)
 
 
 class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator):
@@ -638,7 +685,23 @@ class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator
         X = check_contact_sets(X)
         self._validate_params_for(X)
         self.n_contact_features_ = X.n_features
+        # transform skips scikit-learn's parameter validation (and the hash of the
+        # parameters) while the parameters equal these validated ones.
+        params = self.get_params()
+        self._fit_params_tag = (copy.deepcopy(params), _tag(params))
         return self
+
+    def _validated_tag(self, params):
+        """The provenance tag of ``params`` if they equal the ones ``fit`` validated."""
+        known = getattr(self, "_fit_params_tag", None)
+        if known is None:
+            return None
+        fitted, tag = known
+        if fitted.keys() != params.keys():
+            return None
+        if all(_same_value(params[k], fitted[k]) for k in params):
+            return tag
+        return None
 
     def transform(self, X):
         """Express each set in its interaction frame.
@@ -656,13 +719,16 @@ class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator
             ``X`` (derived :attr:`~ContactSets.source`, same :attr:`~ContactSets.indices`),
             with metadata ``"frame_rotation"`` and ``"frame_origin"`` added.
         """
-        # Stateless: the parameters may have changed since fit (or there was none).
-        self._validate_params()
+        # Stateless: the parameters may have changed since fit (or there was none); they are
+        # validated again unless they equal the ones fit validated.
+        params = self.get_params()
+        tag = self._validated_tag(params)
+        if tag is None:
+            self._validate_params()
+            tag = _tag(params)
         X = check_contact_sets(X, n_features=getattr(self, "n_contact_features_", None))
         self._validate_params_for(X)
         self._check_normals(X)
-        params = self.get_params()
-        tag = "ContactFrameAligner:" + joblib.hash(params)
         if len(X) == 0:
             metadata = dict(X.metadata)
             metadata["frame_rotation"] = np.empty((0, 3, 3))

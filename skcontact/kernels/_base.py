@@ -266,6 +266,7 @@ class _SetKernelBase(KernelOperatorsMixin, TransformerMixin, CachedParamNamesMix
         # Statistics of the training sets are computed when first needed: folds served from
         # the Gram cache never need them.
         self._cache_fit_statistics = None
+        self._cache_prepared_fit = None
         return self
 
     def transform(self, X):
@@ -281,7 +282,8 @@ class _SetKernelBase(KernelOperatorsMixin, TransformerMixin, CachedParamNamesMix
         K : ndarray of shape (n_samples, n_train)
             ``K[a, b] = k(X[a], X_train[b])``.
         """
-        check_is_fitted(self, "X_fit_")
+        if not hasattr(self, "X_fit_"):
+            check_is_fitted(self, "X_fit_")  # raises NotFittedError
         X = check_contact_sets(X, n_features=self.n_contact_features_)
         if len(X) == 0:
             return np.empty((0, len(self.X_fit_)), dtype=self._output_dtype())

@@ -182,9 +182,28 @@ class BhattacharyyaKernel(_SetKernelBase):
 
     def _compute_gram(self, stats_X, stats_Y, params, *, n_jobs, dtype=np.float64):
         diag_add = np.array(params[2], dtype=np.float64)
-        sx = prepare_stats(*stats_X, diag_add, name="X")
-        sy = None if stats_Y is None else prepare_stats(*stats_Y, diag_add, name="X_fit")
+        sx = self._prepared(stats_X, params, diag_add, "X")
+        sy = None if stats_Y is None else self._prepared(stats_Y, params, diag_add, "X_fit")
         return gram(sx, sy, n_jobs=n_jobs, dtype=dtype)
+
+    def _prepared(self, stats, params, diag_add, name):
+        """``prepare_stats`` of ``stats``, kept for the training sets' statistics.
+
+        Preparing (whitening and factorising) the training covariances costs as much as a
+        few hundred kernel rows; ``transform`` of one candidate would pay it on every call.
+        The prepared training statistics are therefore kept with the fitted kernel, keyed by
+        the statistics object and the parameters (``fit`` and a new ``fit_statistics_`` drop
+        them; pickling never includes them). The engine only reads them, so results are
+        bitwise the same as preparing them again.
+        """
+        if stats is not getattr(self, "_cache_fit_statistics", None):
+            return prepare_stats(*stats, diag_add, name=name)
+        kept = getattr(self, "_cache_prepared_fit", None)
+        if kept is not None and kept[0] is stats and kept[1] == params:
+            return kept[2]
+        prepared = prepare_stats(*stats, diag_add, name=name)
+        self._cache_prepared_fit = (stats, params, prepared)
+        return prepared
 
 
 def bhattacharyya_kernel(
