@@ -119,6 +119,7 @@ _ROOT_GRAM_FACTOR = 4.0
 # many float64 arrays of a block fit scikit-learn's ``working_memory``.
 _TEMPORARIES = 4
 _F64 = np.dtype(np.float64)
+_F32 = np.dtype(np.float32)
 
 
 @dataclasses.dataclass(slots=True)
@@ -215,6 +216,12 @@ class _SetKernelBase(KernelOperatorsMixin, TransformerMixin, CachedParamNamesMix
     def _output_dtype(self):
         """The validated ``dtype`` parameter (float64 when the kernel has none)."""
         dtype = getattr(self, "dtype", np.float64)
+        # The common spellings, resolved without numpy's parsing (transform calls this once
+        # per call, and a control loop calls transform for one set at a time).
+        if dtype is np.float64:
+            return _F64
+        if dtype is np.float32:
+            return _F32
         try:
             resolved = None if dtype is None else np.dtype(dtype)
         except TypeError:
@@ -229,7 +236,8 @@ class _SetKernelBase(KernelOperatorsMixin, TransformerMixin, CachedParamNamesMix
     @property
     def fit_statistics_(self):
         """``_set_statistics(X_fit_)``, computed on first use."""
-        check_is_fitted(self, "X_fit_")
+        if not hasattr(self, "X_fit_"):
+            check_is_fitted(self, "X_fit_")  # raises NotFittedError
         stats = getattr(self, "_cache_fit_statistics", None)
         if stats is None:
             stats = self._set_statistics(self.X_fit_)

@@ -254,6 +254,16 @@ class KernelLogisticRegression(ClassifierMixin, CachedParamNamesMixin, BaseEstim
         tags.input_tags.sparse = not is_precomputed
         return tags
 
+    def __sklearn_is_fitted__(self):
+        """Whether ``fit`` has run (a pipeline asks this on every prediction).
+
+        Returns
+        -------
+        fitted : bool
+            True once ``dual_coef_`` is set.
+        """
+        return hasattr(self, "dual_coef_")
+
     # ----------------------------------------------------------------------------------------
     def _mode(self):
         """How ``kernel`` gives similarities: "precomputed", "object" or "pairwise"."""
@@ -527,7 +537,8 @@ class KernelLogisticRegression(ClassifierMixin, CachedParamNamesMixin, BaseEstim
             For binary problems, positive values favour ``classes_[1]``; for multiclass, one
             one-vs-rest score per class.
         """
-        check_is_fitted(self)
+        if not hasattr(self, "dual_coef_"):
+            check_is_fitted(self)  # raises NotFittedError
         K = self._test_gram(X)
         with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported below
             scores = K @ self.dual_coef_.T + self.intercept_
