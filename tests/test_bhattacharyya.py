@@ -162,6 +162,7 @@ def test_numerical_integration_1d():
     assert K[0, 0] == 1.0
 
 
+@pytest.mark.slow
 def test_numerical_integration_2d():
     X = [np.array([[0.0, 0.0], [1.0, 0.3], [0.2, 1.0]]), np.array([[0.8, 0.1], [1.1, 0.9]])]
     s0 = np.array([0.3, 0.5])

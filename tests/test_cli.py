@@ -24,6 +24,7 @@ def test_unknown_experiment_in_python_api():
         run_experiment("nope")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["clustering", "towers"])
 def test_reproduce_writes_json_and_figures(name, tmp_path, capsys):
     pytest.importorskip("matplotlib")
@@ -60,6 +61,7 @@ def test_reproduce_lifting_quick_table_has_all_conditions(tmp_path, capsys):
         assert all(0.0 <= a <= 1.0 for a in curve["mean_accuracy"])
 
 
+@pytest.mark.slow
 def test_python_dash_m_entry_point(tmp_path):
     proc = subprocess.run(
         [sys.executable, "-m", "skcontact", "reproduce", "--help"],
@@ -170,6 +172,7 @@ def test_version(capsys):
     assert capsys.readouterr().out.strip() == f"skcontact {__version__}"
 
 
+@pytest.mark.slow
 def test_bad_output_from_a_shell_fails_without_traceback():
     proc = subprocess.run(
         [sys.executable, "-m", "skcontact", "reproduce", "stacking", "--output", "/proc/nope"],

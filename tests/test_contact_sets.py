@@ -319,6 +319,7 @@ def test_lazy_views_gather_like_eager_copies_and_pickle_alone():
     _assert_same_sets(loaded.to_list(), [sets[i] for i in rows[:5]])
 
 
+@pytest.mark.slow
 def test_file_methods_work_after_importing_only_the_container(tmp_path):
     # ContactSets.save / load delegate to skcontact.io without importing it from the
     # container module; a fresh process that imports only the container must still save.

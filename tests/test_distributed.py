@@ -57,6 +57,7 @@ def _remote_tasks(client, func):
     return result, len(stream.data)
 
 
+@pytest.mark.slow
 def test_gram_on_cluster_matches_serial(client, monkeypatch):
     X, _ = _sets(240, seed=1)
     Y, _ = _sets(50, seed=2)

@@ -385,6 +385,7 @@ def test_point_cloud_errors():
         ext.fit([{"primary": top, "secondary": table, "axis": [0, 0, 0]}], [np.array([1, 0])])
 
 
+@pytest.mark.slow
 def test_point_cloud_in_pipeline_with_frozen_extractor():
     """Resting (class 1) vs. hovering (class 0) blocks on a table."""
     rng = np.random.default_rng(0)

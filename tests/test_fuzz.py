@@ -203,6 +203,7 @@ def test_exp_chi2(F):
 
 
 # ----------------------------------------------------------- per-set transformers
+@pytest.mark.slow
 @FUZZ
 @given(X=contact_input)
 def test_frame_aligner(X):
@@ -235,6 +236,7 @@ def test_tactile_extractor(X, threshold):
 
 
 # ------------------------------------------------------------------------- learners
+@pytest.mark.slow
 @FUZZ
 @given(
     X=contact_list(d=6, min_size=0, max_size=8),
@@ -348,6 +350,7 @@ def test_read_contacts_csv(header, rows, tmp_path_factory):
 bad_int = st.one_of(st.integers(-5, 0), st.floats(-2, 2), st.text(max_size=3), st.none())
 
 
+@pytest.mark.slow
 @FUZZ
 @given(
     name=st.sampled_from(["make_grasping", "make_lifting", "make_stacking", "make_interactions"]),

@@ -49,6 +49,7 @@ def candidates():
     return out
 
 
+@pytest.mark.slow
 def test_oracle_classifier_reaches_the_oracle_success_rate(candidates):
     table = {}
     for _, _, closed, outcomes in candidates:

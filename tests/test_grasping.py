@@ -223,6 +223,7 @@ def test_max_radius_against_sampling():
 # ----------------------------------------------------------------------------- data set
 
 
+@pytest.mark.slow
 def test_deterministic_under_random_state(data):
     again = make_grasping(N, random_state=0)
     assert np.array_equal(again.contacts.points, data.contacts.points)
@@ -381,6 +382,7 @@ def test_default_size_tactile_quoted_accuracies():
     assert np.allclose(got, DESCR_ACCURACIES["tactile_sensed"], atol=0.015)
 
 
+@pytest.mark.slow
 def test_tactile_variant(tactile):
     T = tactile.tactile
     assert T.shape == (N, 30, 7)

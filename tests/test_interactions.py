@@ -61,6 +61,7 @@ def test_contact_normals_reflect_the_interaction():
         assert angles.max() > 40
 
 
+@pytest.mark.slow
 def test_not_solvable_by_a_trivial_rule():
     X, y = make_interactions(n_per_type=12, random_state=0, return_X_y=True)
     acc = _difficulty(X, y, seeds=(0,))

@@ -48,6 +48,7 @@ def _strip_times(results):
     return {k: v for k, v in results.items() if not k.endswith("_time")}
 
 
+@pytest.mark.slow
 def test_grid_search_cached_equals_uncached_and_hits():
     X, y = _problem()
     grid = iso_grid(prefix="bhattacharyyakernel__")

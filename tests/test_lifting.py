@@ -115,6 +115,7 @@ def test_shapes_and_frames():
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_default_dataset_is_balanced(seed):
     data = make_lifting(random_state=seed)
@@ -125,6 +126,7 @@ def test_default_dataset_is_balanced(seed):
         assert 0.1 < frac < 0.9
 
 
+@pytest.mark.slow
 def test_object_frame_beats_trivial_rules_and_the_hand_frame():
     X, y = make_lifting(120, random_state=0, return_X_y=True)
     obj = _difficulty(X, y, seeds=(0,), origin_key="object_origin")

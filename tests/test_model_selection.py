@@ -85,6 +85,7 @@ def _reference_curve(X, y, sizes, n_resamples, n_folds, grid, inner_cv, seed, fi
     return per_sample, mean, stderr, chosen, candidates
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fix_above", [None, 12])
 def test_matches_hand_written_loop(fix_above):
     X, y = _toy()
@@ -119,6 +120,7 @@ def test_matches_hand_written_loop(fix_above):
     assert len({rec["params"]["C"] for rec in res.selected_params}) > 1
 
 
+@pytest.mark.slow
 def test_fixed_params_use_per_fold_mode_at_reference_size():
     X, y = _toy(n=48, seed=3, shift=0.5)
     res = contact_learning_curve(
@@ -146,6 +148,7 @@ def test_fixed_params_use_per_fold_mode_at_reference_size():
     assert all(r["searched"] for r in recs if r["size"] <= 15)
 
 
+@pytest.mark.slow
 def test_n_jobs_does_not_change_results():
     X, y = _toy(n=36, seed=2)
     kwargs = dict(
@@ -465,6 +468,7 @@ def _contact_data(n=36, seed=0):
     return sets, y
 
 
+@pytest.mark.slow
 def test_contact_sets_views_flow_into_pipeline():
     sets, y = _contact_data()
     cs = ContactSets.from_list(sets)
@@ -617,6 +621,7 @@ def _shared_step_estimators():
     }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["bhattacharyya", "nel", "expchi2", "bof"])
 def test_shared_first_step_search_equals_gridsearchcv(name, monkeypatch):
     X, y = _contact_problem()
@@ -752,6 +757,7 @@ def _tagged_estimators():
     }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["set kernel", "rowwise", "feature kernel"])
 def test_shortcut_follows_declared_tags_and_equals_gridsearchcv(name, monkeypatch):
     X, y = _contact_problem()

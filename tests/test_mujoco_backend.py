@@ -94,6 +94,7 @@ def test_mujoco_backend_labels_same_scenes():
     assert m.sim_displacement.shape == (8,)
 
 
+@pytest.mark.slow
 def test_compare_backends_lifting():
     res = compare_backends("lifting", 8, random_state=1)
     assert res.confusion.sum() == 8

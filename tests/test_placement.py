@@ -123,6 +123,7 @@ def test_arch_is_placed_across_a_gap_oracle(gap):
     assert tower_is_stable([placed], bases)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_arch_is_placed_across_a_gap_trained_classifier(stacking_classifier, seed):
     rng = np.random.RandomState(seed)
@@ -161,6 +162,7 @@ def _scenes(draw):
     return blocks, kind, seed, partial, settle
 
 
+@pytest.mark.slow
 @settings(max_examples=25, deadline=None)
 @given(_scenes())
 def test_search_never_penetrates_the_scene(case):
@@ -189,6 +191,7 @@ def test_search_never_penetrates_the_scene(case):
         assert len(res.contacts[i]) == 0
 
 
+@pytest.mark.slow
 @settings(max_examples=15, deadline=None)
 @given(_scenes())
 def test_stepped_descent_matches_a_step_by_step_reference(case):
@@ -461,6 +464,7 @@ def test_margin_makes_the_statics_stricter():
 # ============================================================================ towers
 
 
+@pytest.mark.slow
 def test_build_towers_places_most_blocks(stacking_classifier, tmp_path):
     res = build_towers(PlacementSearch(stacking_classifier), random_state=0)
     assert res.n_attempted == 25 and len(res.towers) == 5
@@ -502,6 +506,7 @@ def test_build_towers_validates_sequences(stacking_classifier):
     assert res.towers[0][0].z_min == pytest.approx(0.0)
 
 
+@pytest.mark.slow
 def test_towers_experiment_quick(tmp_path):
     from skcontact.experiments.towers import run
 

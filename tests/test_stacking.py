@@ -188,6 +188,7 @@ def test_block_resting_on_a_lower_face_touches_nothing():
 
 
 # ----------------------------------------------------------------------------- dataset
+@pytest.mark.slow
 def test_deterministic_under_random_state():
     a = make_stacking(20, random_state=3)
     b = make_stacking(20, random_state=3)
@@ -234,6 +235,7 @@ def test_return_X_y():
     assert isinstance(X, ContactSets) and y.shape == (5,)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_default_dataset_is_balanced(seed):
     data = make_stacking(random_state=seed)
@@ -266,6 +268,7 @@ def test_bad_parameters_raise(kwargs):
         make_stacking(**kwargs)
 
 
+@pytest.mark.slow
 def test_import_skcontact_loads_no_dataset_and_backend_imports_no_generator():
     import ast
     import subprocess
