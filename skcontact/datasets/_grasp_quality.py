@@ -284,7 +284,7 @@ def grasp_quality(points, normals, center_of_mass, max_radius, mu=1.0, n_edges=8
     Examples
     --------
     >>> import numpy as np
-    >>> from skcontact.datasets._grasp_quality import grasp_quality
+    >>> from skcontact.datasets import grasp_quality
     >>> # Three fingers at 120 degrees around the equator of a unit sphere.
     >>> t = 2 * np.pi * np.arange(3) / 3
     >>> p = np.c_[np.cos(t), np.sin(t), np.zeros(3)]
@@ -331,7 +331,7 @@ def grasp_qualities(contacts, center_of_mass, max_radius, mu=1.0, n_edges=8):
     Examples
     --------
     >>> import numpy as np
-    >>> from skcontact.datasets._grasp_quality import grasp_qualities
+    >>> from skcontact.datasets import grasp_qualities
     >>> t = 2 * np.pi * np.arange(3) / 3
     >>> p = np.c_[np.cos(t), np.sin(t), np.zeros(3)]
     >>> q = grasp_qualities([np.hstack([p, p]), np.hstack([p, p])[:1]], np.zeros(3), 1.0)

@@ -337,7 +337,7 @@ def make_grasping(
 
     Examples
     --------
-    >>> from skcontact.datasets._grasping import make_grasping
+    >>> from skcontact.datasets import make_grasping
     >>> data = make_grasping(n_samples=20, random_state=0)
     >>> len(data.contacts), data.contacts.n_features, data.target.shape
     (20, 6, (20,))

@@ -151,7 +151,7 @@ def iter_gram_blocks(kernel, X, Y=None, *, block_rows=None, dtype=None):
     --------
     >>> import numpy as np
     >>> from skcontact.kernels import BhattacharyyaKernel
-    >>> from skcontact.kernels._blocks import iter_gram_blocks
+    >>> from skcontact.kernels import iter_gram_blocks
     >>> rng = np.random.default_rng(0)
     >>> X = [rng.normal(size=(4, 3)) for _ in range(10)]
     >>> K = np.empty((10, 10), dtype=np.float32)
