@@ -272,3 +272,18 @@ def test_malformed_csv_header_is_a_clear_error(tmp_path):
     )
     with pytest.raises(ValueError, match=r"bad\.csv"):
         read_contacts_csv(path)
+
+
+@pytest.mark.parametrize("bad", ["inf", "1e300"])
+def test_csv_ids_beyond_int64_are_labels_not_positions(tmp_path, bad):
+    # Found by the deep fuzz run: a sample id "inf" was cast to int64 (-2**63) and indexed.
+    from skcontact.io import read_contacts_csv
+
+    path = tmp_path / "t.csv"
+    path.write_text(f"sample,x,y,z,nx,ny,nz,label\n{bad},,,,,,,\n-0,0,0,0,0,0,1,1\n")
+    X = read_contacts_csv(path)
+    assert len(X) == 2
+    assert list(X.metadata["sample"]) == [float(bad), 0.0]
+    assert [len(s) for s in X] == [0, 1]
+    with pytest.raises(ValueError, match="ids='positions' needs non-negative integer"):
+        read_contacts_csv(path, ids="positions")

@@ -326,8 +326,14 @@ def _sample_positions(pd, raw_ids, ids_mode, n_samples, sample_column):
         and not pd.api.types.is_complex_dtype(raw_ids.dtype)
     ):
         ids_float = raw_ids.to_numpy(dtype=np.float64)
+    # Positions are non-negative integers an int64 holds exactly (inf or 1e300 are labels).
     positions = ids_float is not None and (
-        ids_float.size == 0 or (np.all(ids_float >= 0) and np.all(ids_float == np.round(ids_float)))
+        ids_float.size == 0
+        or (
+            np.all(ids_float >= 0)
+            and np.all(ids_float < 2.0**53)
+            and np.all(ids_float == np.round(ids_float))
+        )
     )
     if ids_mode == "positions" and not positions:
         raise ValueError(
