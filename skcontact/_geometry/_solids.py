@@ -243,7 +243,13 @@ class Block:
         return float(sum(p.volume for p in self.parts))
 
     def center_of_mass(self):
-        """Exact centre of mass (uniform density), shape (3,)."""
+        """Exact centre of mass (uniform density).
+
+        Returns
+        -------
+        com : ndarray of shape (3,)
+            The volume-weighted mean of the parts' centroids.
+        """
         vols = np.array([p.volume for p in self.parts])
         cents = np.array([p.centroid for p in self.parts])
         return vols @ cents / vols.sum()
@@ -276,17 +282,50 @@ class Block:
         return Block([p.transformed(yaw, translation) for p in self.parts], self.name)
 
     def bottom_faces(self, tol=1e-9):
-        """Convex polygons of the faces the block stands on (parts whose bottom is lowest)."""
+        """Convex polygons of the faces the block stands on (parts whose bottom is lowest).
+
+        Parameters
+        ----------
+        tol : float, default=1e-9
+            Height tolerance (metres) for a part's bottom to count as lowest.
+
+        Returns
+        -------
+        faces : list of ndarray of shape (k, 2)
+            Counter-clockwise polygons in the horizontal plane.
+        """
         z = self.z_min
         return [p.polygon for p in self.parts if abs(p.z0 - z) <= tol]
 
     def top_faces(self, tol=1e-9):
-        """Convex polygons of the block's highest horizontal faces."""
+        """Convex polygons of the block's highest horizontal faces.
+
+        Parameters
+        ----------
+        tol : float, default=1e-9
+            Height tolerance (metres) for a part's top to count as highest.
+
+        Returns
+        -------
+        faces : list of ndarray of shape (k, 2)
+            Counter-clockwise polygons in the horizontal plane.
+        """
         z = self.z_max
         return [p.polygon for p in self.parts if abs(p.z1 - z) <= tol]
 
     def contains(self, pts):
-        """Whether points lie strictly inside the block (``(n, 3)`` -> ``(n,)`` bool)."""
+        """Whether points lie strictly inside the block.
+
+        Parameters
+        ----------
+        pts : array-like of shape (n, 3)
+            Points in metres.
+
+        Returns
+        -------
+        inside : ndarray of shape (n,) of bool
+            True for points strictly inside any part.
+        """
         pts = np.asarray(pts, dtype=np.float64).reshape(-1, 3)
         out = np.zeros(pts.shape[0], dtype=bool)
         for p in self.parts:
@@ -330,6 +369,13 @@ def box(lx, ly, lz):
     -------
     Block
         The box (name ``"box"``).
+
+    Examples
+    --------
+    >>> from skcontact.placement import box
+    >>> b = box(0.04, 0.04, 0.02)
+    >>> round(b.volume * 1e6, 3), b.z_max
+    (32.0, 0.02)
     """
     return Block([Part(_rectangle(-lx / 2, lx / 2, -ly / 2, ly / 2), 0.0, lz)], "box")
 
@@ -354,6 +400,13 @@ def l_block(lx, ly, foot_height, column_width, column_height):
     -------
     Block
         The block (name ``"L"``).
+
+    Examples
+    --------
+    >>> from skcontact.placement import l_block
+    >>> b = l_block(0.1, 0.04, 0.02, 0.03, 0.06)
+    >>> b.z_max, bool(b.center_of_mass()[0] < 0)  # the column pulls the centre of mass
+    (0.06, True)
     """
     x0 = -lx / 2
     xc = x0 + column_width
@@ -382,6 +435,12 @@ def arch(lx, ly, lz, leg_width, bar_thickness):
     -------
     Block
         The arch (name ``"arch"``).
+
+    Examples
+    --------
+    >>> from skcontact.placement import arch
+    >>> len(arch(0.1, 0.04, 0.05, 0.02, 0.01).bottom_faces())  # two legs
+    2
     """
     if not 2 * leg_width < lx:
         raise ValueError("arch legs must leave an opening: 2 * leg_width < lx.")
@@ -408,6 +467,12 @@ def cylinder(radius, height):
     -------
     Block
         The cylinder (name ``"cylinder"``).
+
+    Examples
+    --------
+    >>> from skcontact.placement import cylinder
+    >>> cylinder(0.02, 0.05).z_max
+    0.05
     """
     return Block([Part(None, 0.0, height, circle=(0.0, 0.0, radius))], "cylinder")
 
@@ -430,6 +495,12 @@ def triangular_prism(side, height, apex_angle=np.pi / 3):
     -------
     Block
         The prism (name ``"prism"``).
+
+    Examples
+    --------
+    >>> from skcontact.placement import triangular_prism
+    >>> triangular_prism(0.05, 0.02).z_max
+    0.02
     """
     half = side * np.sin(apex_angle / 2)
     depth = side * np.cos(apex_angle / 2)
