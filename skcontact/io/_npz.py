@@ -181,11 +181,11 @@ def load_contact_sets(path, *, max_bytes=DEFAULT_MAX_BYTES):
 
 
 # Every exception the archive layer (zipfile, zlib, numpy's .npy reader) is known to raise on
-# corrupt input; all become a ValueError naming the file.
+# corrupt input; all become a ValueError naming the file. RuntimeError covers zipfile's
+# unsupported-compression error (a subclass) and encrypted entries.
 _ARCHIVE_ERRORS = (
     zipfile.BadZipFile,
     zlib.error,
-    NotImplementedError,
     RuntimeError,
     KeyError,
     OSError,
