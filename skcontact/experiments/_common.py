@@ -66,6 +66,11 @@ def gram_cache_for(n_samples, n_settings, *, floor=512 * 2**20):
 BEYOND_PAPER = ("Recommended", "SVM summary")
 
 
+def wants_beyond_paper(quick, beyond_paper):
+    """Whether a run adds the :data:`BEYOND_PAPER` rows: ``beyond_paper``, or ``quick`` if None."""
+    return bool(quick) if beyond_paper is None else bool(beyond_paper)
+
+
 def beyond_paper_methods(X_with_metadata, X_in_frame, *, random_state, search="grid"):
     """The recommended classifier and the summary-feature SVM as (estimator, X, grid) triples.
 

@@ -22,6 +22,7 @@ from ._common import (
     iso_param_grid,
     run_learning_curves,
     save_learning_curve_figure,
+    wants_beyond_paper,
 )
 from ._report import ExperimentResult, format_table, learning_curve_table
 
@@ -204,7 +205,7 @@ def run(
     with gram_cache_for(n_samples, len(grid_p) * len(grid_n)):
         rows = methods(X, dictionary=dictionary, grid_p=grid_p, grid_n=grid_n)
         # successive halving keeps the recommended classifier's searches practical at 1000
-        if quick if beyond_paper is None else beyond_paper:
+        if wants_beyond_paper(quick, beyond_paper):
             rows.update(
                 beyond_paper_methods(
                     data.contacts_object,

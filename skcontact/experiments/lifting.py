@@ -16,6 +16,7 @@ from ._common import (
     curve_work,
     learning_curve_result,
     run_learning_curves,
+    wants_beyond_paper,
 )
 
 #: (sizes, folds, resamples) of the quick and the full run.
@@ -113,7 +114,7 @@ def run(
         if X.n_features > 3:
             grid["bhattacharyyakernel__sigma_n"] = list(grid_n)
         methods[name] = (estimator, X, grid)
-    if quick if beyond_paper is None else beyond_paper:
+    if wants_beyond_paper(quick, beyond_paper):
         methods.update(
             beyond_paper_methods(
                 data.contacts, methods["Obj-PosNorm"][1], random_state=random_state

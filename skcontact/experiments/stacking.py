@@ -14,6 +14,7 @@ from ._common import (
     curve_work,
     learning_curve_result,
     run_learning_curves,
+    wants_beyond_paper,
 )
 
 #: The stacking grids of the paper (Section 3.3.1): zero included, positions in metres.
@@ -109,7 +110,7 @@ def run(
     sizes, folds, resamples = SETTINGS[bool(quick)]
     cv = StratifiedKFold(folds, shuffle=True, random_state=random_state)
     methods = _methods(X, klr_c=10.0)
-    if quick if beyond_paper is None else beyond_paper:
+    if wants_beyond_paper(quick, beyond_paper):
         methods.update(beyond_paper_methods(data.contacts, X, random_state=random_state))
     curves, seconds = run_learning_curves(
         methods,
