@@ -6,6 +6,7 @@ training set and sliced per inner fold, :func:`_shared_first_step_search` return
 selection as ``GridSearchCV`` without recomputing that step per fold and candidate.
 """
 
+import time
 import warnings
 
 import joblib
@@ -41,12 +42,6 @@ def _scores_by_accuracy(model):
     return isinstance(final, ClassifierMixin) and type(final).score is ClassifierMixin.score
 
 
-def _has_warm_start(model):
-    """Whether refitting one instance could differ from fitting a fresh clone."""
-    parts = [s for _, s in model.steps] if isinstance(model, Pipeline) else [model]
-    return any(getattr(p, "warm_start", False) for p in parts)
-
-
 def _shared_first_step_search(estimator, X, y, candidates, inner, groups):
     """GridSearchCV's selection for a pipeline whose first step can be computed once.
 
@@ -60,13 +55,53 @@ def _shared_first_step_search(estimator, X, y, candidates, inner, groups):
     Returns ``(best_index, best_params, best_score)``, or ``None`` when the shortcut does not
     apply (then the caller runs ``GridSearchCV``).
     """
+    if _first_step_settings(estimator, candidates) is None:
+        return None  # before splitting: GridSearchCV then gives the splitter the real X
+    folds = list(inner.split(np.zeros((len(y), 1)), y, groups))
+    result = _shared_first_step_scores(estimator, X, y, candidates, folds)
+    if result is None:
+        return None
+    means = np.average(result.scores, axis=1)
+    if np.all(np.isnan(means)):
+        best = 0
+    else:
+        best = int(np.argmax(np.where(np.isnan(means), -np.inf, means)))
+    return best, candidates[best], float(means[best])
+
+
+class _FoldScores:
+    """Per-candidate, per-fold test scores and timings of :func:`_shared_first_step_scores`.
+
+    Attributes
+    ----------
+    scores, fit_times, score_times : ndarray of shape (n_candidates, n_folds)
+        The test score (NaN where the fit failed), and the seconds spent fitting and scoring
+        the later steps; the first-step output of a setting is computed once and its time is
+        shared equally among that setting's fits.
+    """
+
+    def __init__(self, scores, fit_times, score_times):
+        self.scores = scores
+        self.fit_times = fit_times
+        self.score_times = score_times
+
+
+def _shared_first_step_scores(estimator, X, y, candidates, folds, *, n_jobs=None):
+    """Inner cross-validation scores of every candidate with a shared first step.
+
+    ``folds`` is a list of ``(train, test)`` index arrays into ``X``. Returns a
+    :class:`_FoldScores`, or ``None`` when the shortcut does not apply (see
+    :func:`_shared_first_step_search`) or a first-step setting fails (then ``GridSearchCV``
+    handles it). ``n_jobs`` runs the (candidate, fold) fits on that many threads.
+    """
     settings = _first_step_settings(estimator, candidates)
     if settings is None:
         return None
     steps, step_keys = settings
-    folds = list(inner.split(np.zeros((len(y), 1)), y, groups))
     estimator, feature_kernel = _take_feature_kernel(estimator, steps, candidates)
-    return _score_candidates(estimator, X, y, candidates, steps, step_keys, folds, feature_kernel)
+    return _score_candidates(
+        estimator, X, y, candidates, steps, step_keys, folds, feature_kernel, n_jobs
+    )
 
 
 def _first_step_settings(estimator, candidates):
@@ -116,8 +151,8 @@ def _take_feature_kernel(estimator, steps, candidates):
     return estimator, feature_kernel
 
 
-def _score_candidates(estimator, X, y, candidates, steps, step_keys, folds, feature_kernel):
-    """Inner cross-validation scores of every candidate; ``(best, params, score)`` or None.
+def _score_candidates(estimator, X, y, candidates, steps, step_keys, folds, feature_kernel, n_jobs):
+    """Inner cross-validation scores of every candidate (a :class:`_FoldScores`) or None.
 
     None when computing a first-step output fails (then ``GridSearchCV`` handles it).
     """
@@ -130,53 +165,74 @@ def _score_candidates(estimator, X, y, candidates, steps, step_keys, folds, feat
     else:
         rest, strip = Pipeline(estimator.steps[1:]), 0
     plain_accuracy = _scores_by_accuracy(rest)
-    reuse = not _has_warm_start(rest)
-    outputs = {}
-    scores = np.empty((len(candidates), len(folds)))
+    outputs = _first_step_outputs(X, steps, step_keys, feature_kernel)
+    if outputs is None:
+        return None
+    shape = (len(candidates), len(folds))
+    scores, fit_times, score_times = np.empty(shape), np.empty(shape), np.empty(shape)
+    tasks = []
     for c, (cand, key) in enumerate(zip(candidates, step_keys)):
         rparams = {k[strip:]: v for k, v in cand.items() if not k.startswith(prefix)}
-        step, kind = steps[key]
-        if key not in outputs:
-            try:
-                if kind == "pairwise":
-                    outputs[key] = step.fit_transform(X)
-                elif feature_kernel is not None:
-                    features = step.fit(X).transform(X)
-                    outputs[key] = clone(feature_kernel).fit_transform(features)
-                else:
-                    outputs[key] = step.fit(X).transform(X)
-            except Exception:
-                # Let GridSearchCV handle (score, warn about or raise) a failing setting.
-                return None
-        Z = outputs[key]
-        if feature_kernel is not None:
-            kind = "pairwise"
-        model = clone(rest).set_params(**clone(rparams, safe=False)) if reuse else None
+        Z, seconds = outputs[key]
+        kind = "pairwise" if feature_kernel is not None else steps[key][1]
+        share = seconds / (step_keys.count(key) * len(folds))
         for f, (tr, te) in enumerate(folds):
-            if not reuse:
-                model = clone(rest).set_params(**clone(rparams, safe=False))
-            if kind == "pairwise":
-                Z_tr, Z_te = Z[np.ix_(tr, tr)], Z[np.ix_(te, tr)]
+            tasks.append((c, f, cand, rparams, Z, kind, tr, te, share))
+
+    def run(task):
+        c, f, cand, rparams, Z, kind, tr, te, share = task
+        model = clone(rest).set_params(**clone(rparams, safe=False))
+        start = time.perf_counter()
+        if kind == "pairwise":
+            Z_tr, Z_te = Z[np.ix_(tr, tr)], Z[np.ix_(te, tr)]
+        else:
+            Z_tr, Z_te = _safe_indexing(Z, tr), _safe_indexing(Z, te)
+        try:
+            model.fit(Z_tr, y[tr])
+            fitted = time.perf_counter()
+            if plain_accuracy:
+                # What ClassifierMixin.score (accuracy_score) returns, without its checks.
+                score = float(np.average(model.predict(Z_te) == y[te]))
             else:
-                Z_tr, Z_te = _safe_indexing(Z, tr), _safe_indexing(Z, te)
-            try:
-                model.fit(Z_tr, y[tr])
-                if plain_accuracy:
-                    # What ClassifierMixin.score (accuracy_score) returns, without its checks.
-                    scores[c, f] = float(np.average(model.predict(Z_te) == y[te]))
-                else:
-                    scores[c, f] = model.score(Z_te, y[te])
-            except Exception as exc:  # GridSearchCV's error_score=np.nan behaviour
-                warnings.warn(
-                    f"Fitting candidate {cand} failed on an inner fold ({exc!r}); its score "
-                    "is set to NaN.",
-                    FitFailedWarning,
-                    stacklevel=2,
-                )
-                scores[c, f] = np.nan
-    means = np.average(scores, axis=1)
-    if np.all(np.isnan(means)):
-        best = 0
+                score = model.score(Z_te, y[te])
+        except Exception as exc:  # GridSearchCV's error_score=np.nan behaviour
+            warnings.warn(
+                f"Fitting candidate {cand} failed on an inner fold ({exc!r}); its score "
+                "is set to NaN.",
+                FitFailedWarning,
+                stacklevel=2,
+            )
+            fitted = time.perf_counter()
+            score = np.nan
+        done = time.perf_counter()
+        return c, f, score, fitted - start + share, done - fitted
+
+    if n_jobs is None or n_jobs == 1 or len(tasks) < 2:
+        results = map(run, tasks)
     else:
-        best = int(np.argmax(np.where(np.isnan(means), -np.inf, means)))
-    return best, candidates[best], float(means[best])
+        results = joblib.Parallel(n_jobs=n_jobs, backend="threading")(
+            joblib.delayed(run)(task) for task in tasks
+        )
+    for c, f, score, fit_time, score_time in results:
+        scores[c, f], fit_times[c, f], score_times[c, f] = score, fit_time, score_time
+    return _FoldScores(scores, fit_times, score_times)
+
+
+def _first_step_outputs(X, steps, step_keys, feature_kernel):
+    """``{key: (output on all of X, seconds)}`` per first-step setting, or None if one fails."""
+    outputs = {}
+    for key in dict.fromkeys(step_keys):
+        step, kind = steps[key]
+        start = time.perf_counter()
+        try:
+            if kind == "pairwise":
+                Z = step.fit_transform(X)
+            elif feature_kernel is not None:
+                Z = clone(feature_kernel).fit_transform(step.fit(X).transform(X))
+            else:
+                Z = step.fit(X).transform(X)
+        except Exception:
+            # Let GridSearchCV handle (score, warn about or raise) a failing setting.
+            return None
+        outputs[key] = (Z, time.perf_counter() - start)
+    return outputs
