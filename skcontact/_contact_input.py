@@ -149,17 +149,21 @@ def _pack_sequence(X, name, n_features):
     for i, item in enumerate(X):
         if isinstance(item, _ViewMechanics):  # a ContactSets
             raise TypeError(f"{name}: sample {i} is a ContactSets; use ContactSets.concatenate.")
-        if np.iscomplexobj(item):
+        if type(item) is np.ndarray and item.dtype == np.float64 and item.ndim == 2:
+            # The common case (float64 arrays): no conversion, and complex is impossible.
+            arr = item
+        elif np.iscomplexobj(item):
             raise TypeError(
                 f"{name}: sample {i} is complex; contacts must be real. Pass the real part "
                 "explicitly (np.real(sample)) if the imaginary part is meaningless."
             )
-        try:
-            arr = np.asarray(item, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise TypeError(
-                f"{name}: sample {i} cannot be converted to a numeric (n_i, d) array ({exc})."
-            ) from None
+        else:
+            try:
+                arr = np.asarray(item, dtype=np.float64)
+            except (TypeError, ValueError) as exc:
+                raise TypeError(
+                    f"{name}: sample {i} cannot be converted to a numeric (n_i, d) array ({exc})."
+                ) from None
         if arr.ndim == 1 and arr.size == 0:
             pending_empty.append(i)
             arrays.append(None)
@@ -190,7 +194,8 @@ def _pack_sequence(X, name, n_features):
         width = 0 if n_features is None else n_features
     for i in pending_empty:
         arrays[i] = np.empty((0, width))
-    counts = np.array([a.shape[0] for a in arrays], dtype=np.int64)
-    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    offsets = np.zeros(len(arrays) + 1, dtype=np.int64)
+    np.cumsum([a.shape[0] for a in arrays], out=offsets[1:])
+    # A copy even for one set: the contact sets never share memory with the caller's arrays.
     points = np.concatenate(arrays) if arrays else np.empty((0, width))
     return points, offsets

@@ -505,7 +505,8 @@ class ContactSets(_ViewMechanics):
     @property
     def counts(self):
         """Number of contacts in each set, shape ``(n_samples,)``."""
-        return np.diff(self.offsets)
+        offsets = self.offsets
+        return offsets[1:] - offsets[:-1]  # np.diff, without its overhead per call
 
     @property
     def points(self):
@@ -648,7 +649,19 @@ def check_contact_sets(
     elif (isinstance(X, Sequence) and not isinstance(X, str | bytes)) or (
         isinstance(X, np.ndarray) and X.dtype == object
     ):
-        out = ContactSets(*_pack_sequence(X, name, n_features), metadata=metadata)
+        points, offsets = _pack_sequence(X, name, n_features)
+        # Packing checked every set (shape, width, finiteness): build without re-checking,
+        # since a control loop calls this for one or a few sets at a time.
+        n = offsets.size - 1
+        out = ContactSets._make(
+            points,
+            offsets,
+            _check_metadata(metadata, n),
+            _new_token(),
+            np.arange(n, dtype=np.int64),
+            None,
+            None,
+        )
     else:
         raise TypeError(
             f"{name} must be a ContactSets, a list of (n_i, d) arrays or a NaN-padded "
