@@ -1,7 +1,9 @@
 """Tests for skcontact.linear_model.KernelLogisticRegression."""
 
+import importlib.util
 import pickle
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -134,9 +136,11 @@ def test_newton_and_chord_directions_solve_the_newton_system(fit_intercept):
     theta = 0.3 * rng.normal(size=n)
     b = 0.4 if fit_intercept else 0.0
     f = K @ theta + b
-    a, k_a, b_new, factor = newton._newton_direction(
-        K, f, b, y, np.sqrt(s), C, fit_intercept, np.empty((n, n))
+    work = np.empty((n, n))
+    ok, a, k_a, b_new, S, x2, denom, has_factor = newton._newton_direction(
+        K, f, b, y, np.sqrt(s), C, fit_intercept, work
     )
+    assert ok and has_factor
     d = np.append(a - theta, b_new - b)
     np.testing.assert_allclose(k_a, K @ a, rtol=1e-12, atol=1e-12)
     # textbook Newton system of C sum s log(1 + exp(-y f)) + theta K theta / 2
@@ -153,41 +157,140 @@ def test_newton_and_chord_directions_solve_the_newton_system(fit_intercept):
     if not fit_intercept:
         H, g, d = H[:n, :n], g[:n], d[:n]
     np.testing.assert_allclose(H @ d, -g, rtol=1e-8, atol=1e-8 * np.abs(g).max())
+    # the factor left in work is the Cholesky factor of B = I + C S K S
+    L = np.tril(work)
+    B = np.eye(n) + C * S[:, None] * K * S[None, :]
+    np.testing.assert_allclose(L @ L.T, B, rtol=1e-12, atol=1e-12)
     # with the factor of the current point, the chord step is the Newton step
-    d_theta, d_k_theta, d_b = newton._chord_direction(K, factor, f, y, s, C, theta)
+    d_theta, d_k_theta, d_b = newton._chord_direction(
+        K, work, S, x2, denom, fit_intercept, f, y, s, C, theta
+    )
     np.testing.assert_allclose(d_theta, a - theta, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(d_k_theta, K @ d_theta, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(d_b, b_new - b, rtol=1e-9, atol=1e-12)
 
 
-def test_chord_steps_save_factorisations(monkeypatch):
+def test_cholesky_reports_non_positive_definite():
+    rng = np.random.default_rng(22)
+    A = rng.normal(size=(12, 12))
+    spd = A @ A.T + np.eye(12)
+    work = spd.copy()
+    assert newton._cholesky(work)
+    np.testing.assert_allclose(np.tril(work), np.linalg.cholesky(spd), rtol=1e-12, atol=1e-12)
+    work = spd - 20 * np.eye(12) * np.abs(np.linalg.eigvalsh(spd)).max()
+    assert not newton._cholesky(work)
+    x = rng.normal(size=12)
+    z = x.copy()
+    work = spd.copy()
+    newton._cholesky(work)
+    newton._cho_solve(work, z)
+    np.testing.assert_allclose(spd @ z, x, rtol=1e-10, atol=1e-10)
+
+
+def _solver_inputs(K, y):
+    return newton._symmetrize(K)[0], np.where(y == 1, 1.0, -1.0)
+
+
+def test_chord_steps_save_factorisations():
     rng = np.random.default_rng(21)
     X = rng.normal(size=(150, 4))
     y = (np.sin(X[:, 0]) + 0.5 * rng.normal(size=150) > 0).astype(int)
-    K = rbf_kernel(X, gamma=0.2)
-    ref = KernelLogisticRegression(C=1.0, tol=1e-10).fit(K, y)
-
-    calls = []
-    lapack = newton.lapack
-
-    class _CountingLapack:
-        dpotrs = staticmethod(lapack.dpotrs)
-
-        @staticmethod
-        def dpotrf(*args, **kwargs):
-            calls.append(1)
-            return lapack.dpotrf(*args, **kwargs)
-
-    monkeypatch.setattr(newton, "lapack", _CountingLapack)
-    clf = KernelLogisticRegression(C=1.0, tol=1e-10).fit(K, y)
-    assert 0 < len(calls) < clf.n_iter_[0]
-    np.testing.assert_array_equal(clf.dual_coef_, ref.dual_coef_)
+    K, y_pm = _solver_inputs(rbf_kernel(X, gamma=0.2), y)
+    s = np.ones(150)
+    work = np.empty((150, 150))
+    args = (K, y_pm, s, 1.0, True, 1e-10, 100, work, np.empty(0), 0.0, False)
+    theta, b, n_iter, status, n_factor = newton._newton_solve(*args, newton._CHORD_START)
+    assert newton._STATUS[status] == "converged"
+    assert 0 < n_factor < n_iter
+    # newton_binary runs exactly this solve
+    theta2, b2, n_iter2, _ = newton.newton_binary(K, y_pm, s, 1.0, True, 1e-10, 100, work)
+    np.testing.assert_array_equal(theta2, theta)
+    assert (b2, n_iter2) == (b, n_iter)
     # and the result is the Newton-only optimum
-    monkeypatch.setattr(newton, "_CHORD_START", -1.0)
-    calls.clear()
-    newton_only = KernelLogisticRegression(C=1.0, tol=1e-10).fit(K, y)
-    assert len(calls) == newton_only.n_iter_[0]
-    np.testing.assert_allclose(clf.predict_proba(K), newton_only.predict_proba(K), atol=1e-10)
+    theta_n, b_n, n_iter_n, _, n_factor_n = newton._newton_solve(*args, -1.0)
+    assert n_factor_n == n_iter_n
+    np.testing.assert_allclose(K @ theta + b, K @ theta_n + b_n, atol=1e-9)
+
+
+# ---------------------------------------------------------------------------------------------
+# the compiled solver against the previous Python solver (kept in benchmarks/bench_klr.py)
+# ---------------------------------------------------------------------------------------------
+def _reference_solver():
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_klr.py"
+    spec = importlib.util.spec_from_file_location("_bench_klr_reference", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.reference_newton_binary
+
+
+_REFERENCE = []
+
+
+def _reference(*args):
+    if not _REFERENCE:
+        _REFERENCE.append(_reference_solver())
+    return _REFERENCE[0](*args)
+
+
+@pytest.mark.parametrize(
+    ("case", "C", "fit_intercept", "max_iter"),
+    [
+        ("rbf", 1.0, True, 100),
+        ("rbf", 30.0, False, 100),
+        ("weighted", 0.2, True, 100),
+        ("separable", 1e6, True, 100),
+        ("separable", 1e6, True, 2),
+        ("low_rank", 3.0, True, 100),
+        ("indefinite", 100.0, True, 100),
+    ],
+)
+def test_compiled_solver_matches_previous_solver(case, C, fit_intercept, max_iter):
+    rng = np.random.default_rng(23)
+    s = np.ones(60)
+    if case == "separable":
+        X, y = _separable()
+        K = rbf_kernel(X, gamma=0.1)
+        s = np.ones(40)
+    elif case == "low_rank":
+        phi = rng.normal(size=(60, 3))
+        K = phi @ phi.T
+        y = (phi[:, 0] + 0.5 * rng.normal(size=60) > 0).astype(int)
+    else:
+        X, y = _binary_data(24, 60, 3)
+        K = rbf_kernel(X, gamma=0.5)
+        if case == "weighted":
+            s = rng.uniform(0.0, 3.0, size=60)
+        if case == "indefinite":
+            K = K - 0.6 * np.eye(60)
+    K, y_pm = _solver_inputs(K, y)
+    n = K.shape[0]
+    new = newton.newton_binary(K, y_pm, s, C, fit_intercept, 1e-8, max_iter, np.empty((n, n)))
+    old = _reference(K, y_pm, s, C, fit_intercept, 1e-8, max_iter, np.empty((n, n)))
+    assert new[3] == old[3] and new[2] == old[2]
+    if new[3] == "not_pd":
+        assert case == "indefinite"
+        return
+    f_new, f_old = K @ new[0] + new[1], K @ old[0] + old[1]
+    np.testing.assert_allclose(f_new, f_old, rtol=1e-9, atol=1e-9 * np.abs(f_old).max())
+
+
+def test_solver_releases_the_gil_and_threads_give_identical_fits():
+    from concurrent.futures import ThreadPoolExecutor
+
+    assert newton._newton_solve.targetoptions["nogil"]
+    problems = []
+    for seed in range(6):
+        X, y = _binary_data(30 + seed, 50, 3)
+        problems.append((rbf_kernel(X, gamma=0.4), y))
+
+    def fit(problem):
+        return KernelLogisticRegression(C=5.0).fit(*problem).dual_coef_
+
+    serial = [fit(p) for p in problems]
+    with ThreadPoolExecutor(2) as pool:
+        threaded = list(pool.map(fit, problems))
+    for a, b in zip(serial, threaded):
+        np.testing.assert_array_equal(a, b)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -5,10 +5,20 @@ with ``f = K theta + b`` on a training Gram matrix ``K`` (see its Notes for the 
 """
 
 import numpy as np
-from numba import njit
-from scipy.linalg import lapack
+from numba import njit, types
+from numba.np.linalg import _LAPACK, ensure_lapack
 
 __all__ = ["newton_binary"]
+
+# LAPACK ``dpotrf`` as numba binds it (scipy's LAPACK, resolved by symbol name, so the compiled
+# solver stays in numba's on-disk cache); called without the GIL.
+ensure_lapack()
+_DPOTRF = _LAPACK().numba_xxpotrf(types.float64)
+_KIND_D = ord("d")
+_UPLO_U = ord("U")
+# status codes of the compiled solver, in the order of _STATUS
+_STATUS = ("converged", "max_iter", "line_search", "not_pd")
+_CONVERGED, _MAX_ITER, _LINE_SEARCH, _NOT_PD = range(4)
 
 # |y f| beyond this is treated as this value when forming the Newton weights. The weights are
 # then ~1e-130 (instead of underflowing to 0 against a residual that overflows to inf); the
@@ -27,7 +37,7 @@ _CHORD_RATE = 0.25
 
 
 # --------------------------------------------------------------------------------------------
-# compiled helpers (the O(n) and O(n^2) element-wise work of one Newton step)
+# compiled helpers (everything below runs without the GIL, so fits scale over threads)
 # --------------------------------------------------------------------------------------------
 @njit(cache=True, nogil=True)
 def _newton_weights(f, y, sqrt_s, c):
@@ -141,63 +151,227 @@ def _slope(f, y, s, c, d_f, k_theta, d_theta):
     return c * g + pen
 
 
+@njit(cache=True, nogil=True)
+def _sym_matvec(K, a):
+    """``K @ a`` for a symmetric C-ordered K, as row updates (contiguous, vectorisable)."""
+    n = K.shape[0]
+    out = np.zeros(n)
+    for j in range(n):
+        aj = a[j]
+        if aj != 0.0:
+            for i in range(n):
+                out[i] += aj * K[j, i]
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _dot(a, b):
+    acc = 0.0
+    for i in range(a.shape[0]):
+        acc += a[i] * b[i]
+    return acc
+
+
+@njit(cache=True, nogil=True)
+def _max_abs(a):
+    m = 0.0
+    for i in range(a.shape[0]):
+        m = max(m, abs(a[i]))
+    return m
+
+
+@njit(cache=True, nogil=True)
+def _cholesky(work):
+    """Factor ``B = L L^T`` in place (lower triangle of the C-ordered work); False if not PD.
+
+    LAPACK sees the C-ordered array as its Fortran-ordered transpose, whose upper triangle is
+    the lower triangle of ``work``: ``dpotrf("U")`` leaves ``U = L^T`` there, i.e. L in the
+    lower triangle of ``work``. The strict upper triangle is not referenced.
+    """
+    n = work.shape[0]
+    return _DPOTRF(_KIND_D, _UPLO_U, n, work.ctypes, n) == 0
+
+
+@njit(cache=True, nogil=True)
+def _cho_solve(L, x):
+    """Solve ``L L^T z = x`` in place (L: lower triangle of the factored work array)."""
+    n = L.shape[0]
+    for i in range(n):  # L z = x, row dot products
+        acc = x[i]
+        for k in range(i):
+            acc -= L[i, k] * x[k]
+        x[i] = acc / L[i, i]
+    for i in range(n - 1, -1, -1):  # L^T z = x, column updates along rows of L
+        xi = x[i] / L[i, i]
+        x[i] = xi
+        for k in range(i):
+            x[k] -= xi * L[i, k]
+
+
+@njit(cache=True, nogil=True)
 def _newton_direction(K, f, b, y, sqrt_s, C, fit_intercept, work):
     """Full Newton step from decision values f (intercept b): the new iterate (a, K a, b').
 
-    Returns ``None`` if the Newton system is not positive definite, else
-    ``(a, K a, b', factor)`` where ``factor = (U, S, B^{-1} S, S . B^{-1} S)`` is kept for
-    chord steps (``None`` when no valid factor is available). See :func:`newton_binary`.
+    Returns ``(ok, a, K a, b', S, x2, denom, has_factor)``. ``ok`` is False if the Newton
+    system is not positive definite (the other values are then meaningless). Otherwise
+    ``work`` holds the Cholesky factor, and with ``S``, ``x2 = B^{-1} S`` and ``denom = S .
+    B^{-1} S`` (intercept only) it serves chord steps while ``has_factor`` (False when all
+    weights underflowed with an intercept). See :func:`newton_binary`.
     """
     S, ct = _newton_weights(f, y, sqrt_s, C)
     _fill_system(K, S, C, work)
-    # ``work.T`` is a Fortran-ordered view whose upper triangle is the lower triangle of work.
-    U, info = lapack.dpotrf(work.T, lower=0, clean=0, overwrite_a=1)
-    if info != 0:
-        return None
+    if not _cholesky(work):
+        return False, S, S, 0.0, S, S, 0.0, False
     if fit_intercept:
-        rhs = np.empty((S.shape[0], 2), order="F")
-        rhs[:, 0] = ct
-        rhs[:, 1] = S
-        sol, _ = lapack.dpotrs(U, rhs, lower=0, overwrite_b=1)
-        x1 = sol[:, 0]
-        x2 = sol[:, 1]
-        denom = S @ x2
+        x1 = ct.copy()
+        _cho_solve(work, x1)
+        x2 = S.copy()
+        _cho_solve(work, x2)
+        denom = _dot(S, x2)
         if denom > 0:
-            beta = (S @ x1) / denom
-            factor = (U, S, x2.copy(), denom)
+            beta = _dot(S, x1) / denom
+            has_factor = True
         else:  # all weights underflowed: keep the intercept
             beta = C * b
-            factor = None
+            has_factor = False
         u = x1 - beta * x2
         b_new = beta / C
     else:
-        u, _ = lapack.dpotrs(U, ct, lower=0, overwrite_b=1)
+        u = ct.copy()
+        _cho_solve(work, u)
         b_new = 0.0
-        factor = (U, S, None, None)
+        x2 = np.empty(0)
+        denom = 0.0
+        has_factor = True
     a = S * u
-    return a, K @ a, b_new, factor
+    return True, a, _sym_matvec(K, a), b_new, S, x2, denom, has_factor
 
 
-def _chord_direction(K, factor, f, y, s, C, theta):
+@njit(cache=True, nogil=True)
+def _chord_direction(K, L, S, x2, denom, fit_intercept, f, y, s, C, theta):
     """Simplified-Newton step (d_theta, K d_theta, d_b) with a frozen factorisation.
 
-    With the factor of the current point this is exactly the Newton step.
+    ``L, S, x2, denom`` come from :func:`_newton_direction`. With the factor of the current
+    point this is exactly the Newton step.
     """
-    U, S, x2, denom = factor
     r, gamma = _residual(f, y, s, C, theta)
-    x1, _ = lapack.dpotrs(U, C * (S * (K @ r)), lower=0, overwrite_b=1)
-    if x2 is not None:
-        beta = (S @ x1 - gamma) / denom
+    x1 = C * (S * _sym_matvec(K, r))
+    _cho_solve(L, x1)
+    if fit_intercept:
+        beta = (_dot(S, x1) - gamma) / denom
         u = x1 - beta * x2
         d_b = beta / C
     else:
         u = x1
         d_b = 0.0
     d_theta = S * u - r
-    return d_theta, K @ d_theta, d_b
+    return d_theta, _sym_matvec(K, d_theta), d_b
 
 
-def newton_binary(K, y, s, C, fit_intercept, tol, max_iter, work):
+@njit(cache=True, nogil=True)
+def _newton_solve(K, y, s, C, fit_intercept, tol, max_iter, work, theta0, b0, warm, chord_start):
+    """The whole solve of :func:`newton_binary`, compiled and without the GIL.
+
+    Returns ``(theta, b, n_iter, status_code, n_factorisations)``; ``chord_start`` is
+    ``_CHORD_START`` (a negative value disables chord steps).
+    """
+    n = K.shape[0]
+    sqrt_s = np.sqrt(s)
+    if warm:
+        theta = theta0.copy()
+        k_theta = _sym_matvec(K, theta)
+        b = b0 if fit_intercept else 0.0
+    else:
+        theta = np.zeros(n)
+        k_theta = np.zeros(n)
+        if fit_intercept:
+            w_pos = 0.0
+            w_neg = 0.0
+            for i in range(n):
+                if y[i] > 0:
+                    w_pos += s[i]
+                elif y[i] < 0:
+                    w_neg += s[i]
+            b = np.log(w_pos / w_neg)
+        else:
+            b = 0.0
+    f = k_theta + b
+    obj = _objective(f, y, s, C, theta, k_theta)
+    status = _MAX_ITER
+    n_iter = 0
+    n_factor = 0
+    # factorisation available for chord steps: L in work, S_f, x2 = B^{-1} S_f, denominator
+    has_factor = False
+    S_f = np.empty(0)
+    x2 = np.empty(0)
+    denom = 0.0
+    prev_step = np.inf
+    while n_iter < max_iter:
+        if has_factor and prev_step <= chord_start:
+            d_theta, d_k_theta, d_b = _chord_direction(
+                K, work, S_f, x2, denom, fit_intercept, f, y, s, C, theta
+            )
+            d_f = d_k_theta + d_b
+            step = _max_abs(d_f)
+            if step <= tol or step <= _CHORD_RATE * prev_step:
+                slope = _slope(f, y, s, C, d_f, k_theta, d_theta)
+                theta_t = theta + d_theta
+                k_theta_t = k_theta + d_k_theta
+                f_t = f + d_f
+                obj_t = _objective(f_t, y, s, C, theta_t, k_theta_t)
+                if step <= tol or (slope < 0 and obj_t <= obj + _ARMIJO * slope):
+                    n_iter += 1
+                    theta, k_theta, f, obj = theta_t, k_theta_t, f_t, obj_t
+                    b += d_b
+                    prev_step = step
+                    if step <= tol:
+                        status = _CONVERGED
+                        break
+                    continue
+            # the chord step was not good enough: refactorise at the current point
+        n_iter += 1
+        n_factor += 1
+        ok, a, k_a, b_new, S_f, x2, denom, has_factor = _newton_direction(
+            K, f, b, y, sqrt_s, C, fit_intercept, work
+        )
+        if not ok:
+            status = _NOT_PD
+            break
+        f_new = k_a + b_new
+        d_f = f_new - f
+        step = _max_abs(d_f)
+        if step <= tol:
+            theta, k_theta, b, f = a, k_a, b_new, f_new
+            status = _CONVERGED
+            break
+        d_theta = a - theta
+        d_k_theta = k_a - k_theta
+        slope = _slope(f, y, s, C, d_f, k_theta, d_theta)
+        if slope >= 0:
+            # Not a descent direction: the objective is flat to machine precision.
+            status = _CONVERGED
+            break
+        t = 1.0
+        accepted = False
+        for _ in range(_MAX_HALVINGS):
+            f_t = f + t * d_f
+            theta_t = theta + t * d_theta
+            k_theta_t = k_theta + t * d_k_theta
+            obj_t = _objective(f_t, y, s, C, theta_t, k_theta_t)
+            if obj_t <= obj + _ARMIJO * t * slope or obj_t - obj <= _FLAT * abs(obj):
+                accepted = True
+                break
+            t *= 0.5
+        if not accepted:
+            status = _LINE_SEARCH
+            break
+        theta, k_theta, f, obj = theta_t, k_theta_t, f_t, obj_t
+        b = b + t * (b_new - b)
+        prev_step = step if t == 1.0 else np.inf
+    return theta, b, n_iter, status, n_factor
+
+
+def newton_binary(K, y, s, C, fit_intercept, tol, max_iter, work, theta0=None, b0=None):
     """Minimise ``C sum_i s_i log(1 + exp(-y_i f_i)) + theta^T K theta / 2`` with f = K theta + b.
 
     Parameters
@@ -211,7 +385,11 @@ def newton_binary(K, y, s, C, fit_intercept, tol, max_iter, work):
     C, fit_intercept, tol, max_iter
         As in :class:`skcontact.linear_model.KernelLogisticRegression`.
     work : ndarray of shape (n, n)
-        Scratch space for the Newton system (overwritten).
+        Scratch space for the Newton system (C-contiguous float64, overwritten).
+    theta0 : ndarray of shape (n,), default=None
+        Starting dual coefficients (a warm start); None starts from zero.
+    b0 : float, default=None
+        Starting intercept with ``theta0`` (ignored without an intercept); None is 0.
 
     Returns
     -------
@@ -246,80 +424,35 @@ def newton_binary(K, y, s, C, fit_intercept, tol, max_iter, work):
 
     A chord step is kept only if it contracts the previous step by at least ``_CHORD_RATE`` and
     decreases the objective; otherwise a fresh Newton step is taken.
+
+    The whole solve is one compiled function that releases the GIL (the factorisation is
+    LAPACK's ``dpotrf``, the triangular solves and products are compiled loops), so
+    independent fits run in parallel on threads.
     """
-    n = K.shape[0]
-    sqrt_s = np.sqrt(s)
-    theta = np.zeros(n)
-    k_theta = np.zeros(n)
-    if fit_intercept:
-        w_pos = s[y > 0].sum()
-        w_neg = s[y < 0].sum()
-        b = float(np.log(w_pos / w_neg))
+    warm = theta0 is not None
+    if warm:
+        theta0 = np.ascontiguousarray(theta0, dtype=np.float64)
+        if theta0.shape != (K.shape[0],):
+            raise ValueError(
+                f"theta0 has shape {theta0.shape}; a warm start needs one coefficient per "
+                f"training sample, shape ({K.shape[0]},)."
+            )
+        b0 = 0.0 if b0 is None else float(b0)
     else:
-        b = 0.0
-    f = np.full(n, b)
-    obj = _objective(f, y, s, C, theta, k_theta)
-    status = "max_iter"
-    n_iter = 0
-    # factorisation available for chord steps: (U, S, B^{-1} S, denominator)
-    factor = None
-    prev_step = np.inf
-    while n_iter < max_iter:
-        if factor is not None and prev_step <= _CHORD_START:
-            d_theta, d_k_theta, d_b = _chord_direction(K, factor, f, y, s, C, theta)
-            d_f = d_k_theta + d_b
-            step = np.abs(d_f).max()
-            if step <= tol or step <= _CHORD_RATE * prev_step:
-                slope = _slope(f, y, s, C, d_f, k_theta, d_theta)
-                theta_t = theta + d_theta
-                k_theta_t = k_theta + d_k_theta
-                f_t = f + d_f
-                obj_t = _objective(f_t, y, s, C, theta_t, k_theta_t)
-                if step <= tol or (slope < 0 and obj_t <= obj + _ARMIJO * slope):
-                    n_iter += 1
-                    theta, k_theta, f, obj = theta_t, k_theta_t, f_t, obj_t
-                    b += d_b
-                    prev_step = step
-                    if step <= tol:
-                        status = "converged"
-                        break
-                    continue
-            # the chord step was not good enough: refactorise at the current point
-        n_iter += 1
-        newton = _newton_direction(K, f, b, y, sqrt_s, C, fit_intercept, work)
-        if newton is None:
-            status = "not_pd"
-            break
-        a, k_a, b_new, factor = newton
-        f_new = k_a + b_new
-        d_f = f_new - f
-        step = np.abs(d_f).max()
-        if step <= tol:
-            theta, k_theta, b, f = a, k_a, b_new, f_new
-            status = "converged"
-            break
-        d_theta = a - theta
-        d_k_theta = k_a - k_theta
-        slope = _slope(f, y, s, C, d_f, k_theta, d_theta)
-        if slope >= 0:
-            # Not a descent direction: the objective is flat to machine precision.
-            status = "converged"
-            break
-        t = 1.0
-        accepted = False
-        for _ in range(_MAX_HALVINGS):
-            f_t = f + t * d_f
-            theta_t = theta + t * d_theta
-            k_theta_t = k_theta + t * d_k_theta
-            obj_t = _objective(f_t, y, s, C, theta_t, k_theta_t)
-            if obj_t <= obj + _ARMIJO * t * slope or obj_t - obj <= _FLAT * abs(obj):
-                accepted = True
-                break
-            t *= 0.5
-        if not accepted:
-            status = "line_search"
-            break
-        theta, k_theta, f, obj = theta_t, k_theta_t, f_t, obj_t
-        b = b + t * (b_new - b)
-        prev_step = step if t == 1.0 else np.inf
-    return theta, b, n_iter, status
+        theta0 = np.empty(0)
+        b0 = 0.0
+    theta, b, n_iter, status, _ = _newton_solve(
+        K,
+        y,
+        s,
+        float(C),
+        bool(fit_intercept),
+        float(tol),
+        int(max_iter),
+        work,
+        theta0,
+        b0,
+        warm,
+        _CHORD_START,
+    )
+    return theta, float(b), int(n_iter), _STATUS[status]
