@@ -668,3 +668,99 @@ def test_kernel_object_non_finite_rows_raise():
     clf.kernel_ = _NaNKernel().fit(X)
     with pytest.raises(ValueError, match="non-finite value for sample 1"):
         clf.predict(X)
+
+
+# ---------------------------------------------------------------------------------------------
+# warm starts
+# ---------------------------------------------------------------------------------------------
+def _clustered_gram(n, seed):
+    rng = np.random.default_rng(seed)
+    centres = rng.normal(size=(8, 5)) * 2.0
+    X = centres[rng.integers(0, 8, size=n)] + rng.normal(size=(n, 5))
+    score = np.sin(X[:, 0]) + 0.5 * X[:, 1] * X[:, 2] - 0.2 * X[:, 3]
+    y = (score + 0.5 * rng.normal(size=n) > np.median(score)).astype(int)
+    return rbf_kernel(X, gamma=0.1), y
+
+
+def test_warm_start_along_c_path_equals_cold_with_fewer_iterations():
+    K, y = _clustered_gram(80, 2)
+    warm = KernelLogisticRegression(warm_start=True)
+    iters_warm = iters_cold = 0
+    for C in [0.1, 1.0, 10.0, 100.0, 1000.0]:
+        warm.set_params(C=C).fit(K, y)
+        cold = KernelLogisticRegression(C=C).fit(K, y)
+        f_warm, f_cold = warm.decision_function(K), cold.decision_function(K)
+        np.testing.assert_allclose(f_warm, f_cold, rtol=0, atol=1e-6 * np.abs(f_cold).max())
+        iters_warm += int(warm.n_iter_[0])
+        iters_cold += int(cold.n_iter_[0])
+    assert iters_warm < iters_cold
+
+
+def test_warm_start_starts_from_the_previous_solution():
+    X, y = _binary_data(40, 50, 3)
+    K = rbf_kernel(X, gamma=0.5)
+    clf = KernelLogisticRegression(C=10.0, warm_start=True).fit(K, y)
+    first = clf.decision_function(K)
+    assert clf.n_iter_[0] > 1
+    clf.fit(K, y)  # starts at the optimum: one step, within tol
+    np.testing.assert_array_equal(clf.n_iter_, [1])
+    np.testing.assert_allclose(clf.decision_function(K), first, atol=1e-6)
+    # multiclass: one start per one-vs-rest problem
+    y3 = np.arange(50) % 3
+    clf3 = KernelLogisticRegression(C=10.0, warm_start=True).fit(K, y3)
+    clf3.fit(K, y3)
+    np.testing.assert_array_equal(clf3.n_iter_, [1, 1, 1])
+    # warm_start=False always starts cold: a refit repeats the first fit exactly
+    cold = KernelLogisticRegression(C=10.0).fit(K, y)
+    n_iter, coef = cold.n_iter_.copy(), cold.dual_coef_.copy()
+    cold.fit(K, y)
+    np.testing.assert_array_equal(cold.n_iter_, n_iter)
+    np.testing.assert_array_equal(cold.dual_coef_, coef)
+
+
+def test_warm_start_falls_back_to_cold_for_other_n_or_classes():
+    X, y = _binary_data(41, 60, 3)
+    K = rbf_kernel(X, gamma=0.5)
+
+    def assert_cold(est, K_fit, y_fit):
+        ref = KernelLogisticRegression(C=est.C).fit(K_fit, y_fit)
+        np.testing.assert_array_equal(est.dual_coef_, ref.dual_coef_)
+        np.testing.assert_array_equal(est.intercept_, ref.intercept_)
+        np.testing.assert_array_equal(est.n_iter_, ref.n_iter_)
+
+    est = KernelLogisticRegression(C=3.0, warm_start=True).fit(K, y)
+    est.fit(K[:50, :50], y[:50])  # other number of training samples
+    assert_cold(est, K[:50, :50], y[:50])
+    est.fit(K[:50, :50], y[:50] + 1)  # same shape of dual_coef_, other classes
+    assert_cold(est, K[:50, :50], y[:50] + 1)
+    y3 = np.arange(50) % 3
+    est.fit(K[:50, :50], y3)  # other number of classes
+    assert_cold(est, K[:50, :50], y3)
+
+
+def test_warm_start_survives_the_indefinite_gram_retry():
+    X, y = _binary_data(8, 25, 3)
+    K = rbf_kernel(X, gamma=0.5) - 0.6 * np.eye(25)
+    clf = KernelLogisticRegression(C=10.0, warm_start=True)
+    with pytest.warns(UserWarning, match="not positive semi-definite"):
+        clf.fit(K, y)
+    clf.set_params(C=100.0)
+    with pytest.warns(UserWarning, match="not positive semi-definite"):
+        clf.fit(K, y)
+    with pytest.warns(UserWarning, match="not positive semi-definite"):
+        cold = KernelLogisticRegression(C=100.0).fit(K, y)
+    np.testing.assert_allclose(
+        clf.decision_function(K), cold.decision_function(K), atol=1e-6 * np.abs(K).max()
+    )
+
+
+def test_warm_start_is_validated_and_theta0_shape_checked():
+    X, y = _binary_data(42, 20, 3)
+    K = rbf_kernel(X)
+    with pytest.raises(ValueError, match="'warm_start' parameter"):
+        KernelLogisticRegression(warm_start="yes").fit(K, y)
+    work = np.empty((20, 20))
+    with pytest.raises(ValueError, match=r"one coefficient per training sample, shape \(20,\)"):
+        newton.newton_binary(
+            K, np.where(y == 1, 1.0, -1.0), np.ones(20), 1.0, True, 1e-6, 10, work, np.zeros(19)
+        )

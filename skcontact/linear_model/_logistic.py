@@ -142,6 +142,13 @@ class KernelLogisticRegression(ClassifierMixin, CachedParamNamesMixin, BaseEstim
         Weights ``{class_label: weight}`` multiplying the sample weights, as in
         :class:`~sklearn.linear_model.LogisticRegression`; ``"balanced"`` uses
         ``n_samples / (n_classes * weighted_class_count)``.
+    warm_start : bool, default=False
+        When True and the estimator was fitted before on the same number of training samples
+        with the same classes, Newton's method starts from the previous ``dual_coef_`` and
+        ``intercept_`` instead of from zero (otherwise it starts cold). This changes only the
+        starting point: the objective is strictly convex in the decision values, so the fitted
+        model is the same to solver tolerance; along a path of increasing ``C`` on one Gram
+        matrix it usually saves Newton iterations.
 
     Attributes
     ----------
@@ -182,6 +189,14 @@ class KernelLogisticRegression(ClassifierMixin, CachedParamNamesMixin, BaseEstim
     factorisations for moderate ``C``. Fitting one model costs O(n_train^3) per factorisation
     and O(n_train^2) memory.
 
+    ``warm_start`` assumes that the training samples of consecutive fits correspond index by
+    index (the same training set, e.g. a path over ``C``); it is not meant for warm starting
+    across different training sets (resampled or cross-validation folds), for which there is
+    no correspondence between the coefficients.
+
+    The Newton solve is compiled and releases the GIL, so independent fits (e.g. the
+    (setting, fold) fits of a model selection) run in parallel on threads.
+
     There is no ``multi_class`` option: one-vs-rest keeps every subproblem an
     ``(n_train, n_train)`` system, whereas a multinomial Newton step would need an
     ``(n_classes * n_train)``-sized one.
@@ -220,6 +235,7 @@ class KernelLogisticRegression(ClassifierMixin, CachedParamNamesMixin, BaseEstim
         tol=1e-6,
         max_iter=100,
         class_weight=None,
+        warm_start=False,
     ):
         self.C = C
         self.kernel = kernel
@@ -228,6 +244,7 @@ class KernelLogisticRegression(ClassifierMixin, CachedParamNamesMixin, BaseEstim
         self.tol = tol
         self.max_iter = max_iter
         self.class_weight = class_weight
+        self.warm_start = warm_start
 
     _parameter_constraints: ClassVar[dict] = {
         "C": [Interval(numbers.Real, 0, np.inf, closed="neither")],
@@ -241,6 +258,7 @@ class KernelLogisticRegression(ClassifierMixin, CachedParamNamesMixin, BaseEstim
         "tol": [Interval(numbers.Real, 0, None, closed="left")],
         "max_iter": [Interval(numbers.Integral, 1, None, closed="left")],
         "class_weight": [dict, StrOptions({"balanced"}), None],
+        "warm_start": ["boolean"],
     }
 
     # ----------------------------------------------------------------------------------------
@@ -428,11 +446,12 @@ class KernelLogisticRegression(ClassifierMixin, CachedParamNamesMixin, BaseEstim
                 stacklevel=5,
             )
 
-    def _solve(self, K, y_idx, s, n_problems):
+    def _solve(self, K, y_idx, s, n_problems, start=None):
         """One binary Newton problem per class (one in all for two classes).
 
-        If a Newton system is not positive definite, every problem is solved again on the
-        shifted Gram matrix (see :meth:`_shift_indefinite`).
+        ``start`` is None (cold start) or ``(dual_coef, intercept)`` of a previous fit of the
+        same shape (warm start). If a Newton system is not positive definite, every problem is
+        solved again on the shifted Gram matrix (see :meth:`_shift_indefinite`).
         """
         n = K.shape[0]
         C, tol, max_iter = float(self.C), float(self.tol), int(self.max_iter)
@@ -447,9 +466,12 @@ class KernelLogisticRegression(ClassifierMixin, CachedParamNamesMixin, BaseEstim
         while k < n_problems:
             pos = 1 if n_problems == 1 else k
             y_pm = np.where(y_idx == pos, 1.0, -1.0)
+            theta0 = b0 = None
+            if start is not None:
+                theta0, b0 = start[0][k], start[1][k]
             with small_problem_blas_limit(n):
                 theta, b, it, status = newton_binary(
-                    K_fit, y_pm, s, C, fit_intercept, tol, max_iter, work
+                    K_fit, y_pm, s, C, fit_intercept, tol, max_iter, work, theta0, b0
                 )
             if status == "not_pd":
                 if shifted:
@@ -496,14 +518,31 @@ class KernelLogisticRegression(ClassifierMixin, CachedParamNamesMixin, BaseEstim
             The fitted estimator.
         """
         mode = self._check_params()
+        previous = self._previous_solution() if self.warm_start else None
         K, y = self._train_gram(X, y, mode)
         y, classes, y_idx = self._encode_classes(y)
         self.classes_ = classes
         s = self._sample_weights(sample_weight, y, classes, y_idx)
         K = self._symmetric_gram(K)
         n_problems = 1 if classes.shape[0] == 2 else classes.shape[0]
-        self.dual_coef_, self.intercept_, self.n_iter_ = self._solve(K, y_idx, s, n_problems)
+        start = None
+        if previous is not None:
+            prev_classes, prev_coef, prev_intercept = previous
+            if (
+                prev_coef.shape == (n_problems, K.shape[0])
+                and prev_classes.shape == classes.shape
+                and np.array_equal(prev_classes, classes)
+            ):
+                start = (prev_coef, prev_intercept)
+        self.dual_coef_, self.intercept_, self.n_iter_ = self._solve(K, y_idx, s, n_problems, start)
         return self
+
+    def _previous_solution(self):
+        """``(classes_, dual_coef_, intercept_)`` of the last fit, or None if never fitted."""
+        try:
+            return self.classes_, self.dual_coef_, self.intercept_
+        except AttributeError:
+            return None
 
     @staticmethod
     def _shift_indefinite(K):
