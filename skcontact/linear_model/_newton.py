@@ -156,11 +156,15 @@ def _sym_matvec(K, a):
     """``K @ a`` for a symmetric C-ordered K, as row updates (contiguous, vectorisable)."""
     n = K.shape[0]
     out = np.zeros(n)
-    for j in range(n):
+    m = n - n % 4
+    for j in range(0, m, 4):  # four rows per pass over out: fewer loads and stores of out
+        a0, a1, a2, a3 = a[j], a[j + 1], a[j + 2], a[j + 3]
+        for i in range(n):
+            out[i] += (a0 * K[j, i] + a1 * K[j + 1, i]) + (a2 * K[j + 2, i] + a3 * K[j + 3, i])
+    for j in range(m, n):
         aj = a[j]
-        if aj != 0.0:
-            for i in range(n):
-                out[i] += aj * K[j, i]
+        for i in range(n):
+            out[i] += aj * K[j, i]
     return out
 
 
@@ -197,10 +201,17 @@ def _cho_solve(L, x):
     """Solve ``L L^T z = x`` in place (L: lower triangle of the factored work array)."""
     n = L.shape[0]
     for i in range(n):  # L z = x, row dot products
-        acc = x[i]
-        for k in range(i):
-            acc -= L[i, k] * x[k]
-        x[i] = acc / L[i, i]
+        # four partial sums: independent add chains (a fixed order, so results are reproducible)
+        a0 = a1 = a2 = a3 = 0.0
+        m = i - i % 4
+        for k in range(0, m, 4):
+            a0 += L[i, k] * x[k]
+            a1 += L[i, k + 1] * x[k + 1]
+            a2 += L[i, k + 2] * x[k + 2]
+            a3 += L[i, k + 3] * x[k + 3]
+        for k in range(m, i):
+            a0 += L[i, k] * x[k]
+        x[i] = (x[i] - ((a0 + a1) + (a2 + a3))) / L[i, i]
     for i in range(n - 1, -1, -1):  # L^T z = x, column updates along rows of L
         xi = x[i] / L[i, i]
         x[i] = xi
