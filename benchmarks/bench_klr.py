@@ -19,7 +19,8 @@ quiet 2-core machine.
 
 Run::
 
-    python benchmarks/bench_klr.py [--repeats-scale 1.0] [--threads-m 50]
+    python benchmarks/bench_klr.py [--repeats-scale 1.0] [--threads-m 50] [--skip-threads]
+    python benchmarks/bench_klr.py --threads-only [--threads-sizes 240]
 """
 
 import argparse
@@ -251,7 +252,18 @@ def main(argv=None):
         "--threads-m", type=int, default=50, help="M: 2 M problems per size in the threads table"
     )
     parser.add_argument("--skip-threads", action="store_true", help="only the first table")
+    parser.add_argument("--threads-only", action="store_true", help="only the threads table")
+    parser.add_argument(
+        "--threads-sizes",
+        type=int,
+        nargs="+",
+        default=[100, 240, 1000],
+        help="n of the threads table",
+    )
     args = parser.parse_args(argv)
+    if args.threads_only:
+        threads_table(args.C, args.threads_m, args.threads_sizes)
+        return
     C = args.C
     rows = []
     with threadpool_limits(limits=1):
@@ -288,7 +300,7 @@ def main(argv=None):
         )
     if not args.skip_threads:
         print()
-        threads_table(C, args.threads_m)
+        threads_table(C, args.threads_m, args.threads_sizes)
 
 
 def _solver_problem(K, y):
@@ -315,7 +327,7 @@ def _wall(fn, items, n_threads):
     return time.perf_counter() - t0, out
 
 
-def threads_table(C, m):
+def threads_table(C, m, sizes=(100, 240, 1000)):
     """Serial vs 2 threads over 2 m independent fits, compiled and previous solver."""
     print(
         f"Threads: 2 M independent fits (M = {m}; M / 5 at n = 1000), serial vs "
@@ -329,7 +341,7 @@ def threads_table(C, m):
     print(header)
     print("-" * len(header))
     with threadpool_limits(limits=1):
-        for n in (100, 240, 1000):
+        for n in sizes:
             count = 2 * (m if n < 1000 else max(1, m // 5))
             problems = [make_problem(n, seed=k) for k in range(count)]
             klr = KernelLogisticRegression(C=C)
