@@ -767,3 +767,31 @@ def test_warm_start_is_validated_and_theta0_shape_checked():
         newton.newton_binary(
             K, np.where(y == 1, 1.0, -1.0), np.ones(20), 1.0, True, 1e-6, 10, work, np.zeros(19)
         )
+
+
+def test_single_blas_thread_section_limits_in_a_thread_after_the_main_thread():
+    # threadpoolctl lets only one "controlling" thread change OpenBLAS's process-wide pool:
+    # after the main thread used the section, a worker thread's section must still limit it.
+    import threading
+
+    from threadpoolctl import threadpool_info
+
+    from skcontact.linear_model._blas import _ONE_BLAS_THREAD
+
+    def blas_threads():
+        return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+
+    before = blas_threads()
+    with _ONE_BLAS_THREAD:
+        assert all(n == 1 for n in blas_threads())
+    inside = []
+
+    def work():
+        with _ONE_BLAS_THREAD:
+            inside.append(blas_threads())
+
+    thread = threading.Thread(target=work)
+    thread.start()
+    thread.join()
+    assert inside and all(n == 1 for n in inside[0])
+    assert blas_threads() == before

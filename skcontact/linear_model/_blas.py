@@ -20,31 +20,24 @@ class _OneBlasThread:
 
     The BLAS thread count is process-wide: the first thread to enter limits it, the last one
     to leave restores the previous setting (a plain ``threadpoolctl`` context per thread could
-    restore the limit in the wrong order and leave BLAS single-threaded for good). It is
-    entered once per fit, so it talks to the BLAS libraries' controllers directly (a few
-    C calls) rather than building a ``threadpoolctl`` limiter each time (~50 us).
+    restore the limit in the wrong order and leave BLAS single-threaded for good).
     """
 
     def __init__(self):
         self._lock = threading.Lock()
         self._depth = 0
-        self._saved = ()
-        self._libs = None  # found on first use (inspecting the loaded libraries is slow)
+        self._context = None
+        self._controller = None  # created on first use (inspecting the BLAS libraries is slow)
 
     def __enter__(self):
         with self._lock:
             if self._depth == 0:
-                if self._libs is None:
+                if self._controller is None:
                     from threadpoolctl import ThreadpoolController
 
-                    self._libs = ThreadpoolController().select(user_api="blas").lib_controllers
-                saved = []
-                for lib in self._libs:
-                    n_threads = lib.get_num_threads()
-                    saved.append(n_threads)
-                    if n_threads != 1:
-                        lib.set_num_threads(1)
-                self._saved = tuple(saved)
+                    self._controller = ThreadpoolController()
+                self._context = self._controller.limit(limits=1, user_api="blas")
+                self._context.__enter__()
             self._depth += 1
         return self
 
@@ -52,9 +45,8 @@ class _OneBlasThread:
         with self._lock:
             self._depth -= 1
             if self._depth == 0:
-                for lib, n_threads in zip(self._libs, self._saved):
-                    if n_threads != 1 and n_threads is not None:
-                        lib.set_num_threads(n_threads)
+                context, self._context = self._context, None
+                context.__exit__(None, None, None)
         return False
 
 
