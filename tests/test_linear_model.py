@@ -795,3 +795,45 @@ def test_single_blas_thread_section_limits_in_a_thread_after_the_main_thread():
     thread.join()
     assert inside and all(n == 1 for n in inside[0])
     assert blas_threads() == before
+
+
+def test_single_blas_thread_section_restores_when_another_thread_leaves_last():
+    # thread A enters first and stays alive (a pool worker); thread B leaves the section last
+    # and must restore the setting although A was the thread that limited it
+    import threading
+
+    from threadpoolctl import threadpool_info
+
+    from skcontact.linear_model._blas import _ONE_BLAS_THREAD
+
+    def blas_threads():
+        return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+
+    before = blas_threads()
+    a_in, b_in, a_out, done = (threading.Event() for _ in range(4))
+    seen = []
+
+    def first():
+        with _ONE_BLAS_THREAD:
+            a_in.set()
+            b_in.wait()
+        a_out.set()
+        done.wait()
+
+    def last():
+        a_in.wait()
+        with _ONE_BLAS_THREAD:
+            b_in.set()
+            a_out.wait()
+            seen.append(blas_threads())
+
+    threads = [threading.Thread(target=first), threading.Thread(target=last)]
+    for t in threads:
+        t.start()
+    threads[1].join()
+    after_last = blas_threads()  # A is still alive here
+    done.set()
+    threads[0].join()
+    assert seen and all(n == 1 for n in seen[0])
+    assert after_last == before
+    assert blas_threads() == before

@@ -20,24 +20,47 @@ class _OneBlasThread:
 
     The BLAS thread count is process-wide: the first thread to enter limits it, the last one
     to leave restores the previous setting (a plain ``threadpoolctl`` context per thread could
-    restore the limit in the wrong order and leave BLAS single-threaded for good).
+    restore the limit in the wrong order and leave BLAS single-threaded for good). The last
+    thread to leave is often not the first one that entered, but ``threadpoolctl`` lets only
+    one "controlling" thread change OpenBLAS's shared pool and silently ignores the others;
+    so the section hands that control back after every change. It talks to the libraries'
+    controllers directly (a few C calls per fit instead of building a limiter).
     """
 
     def __init__(self):
         self._lock = threading.Lock()
         self._depth = 0
-        self._context = None
-        self._controller = None  # created on first use (inspecting the BLAS libraries is slow)
+        self._saved = ()
+        self._libs = None  # found on first use (inspecting the loaded libraries is slow)
+        self._release = None
+
+    def _set(self, counts):
+        """Set every BLAS library's thread count (None: leave it) from whichever thread."""
+        self._release()
+        try:
+            for lib, n_threads in zip(self._libs, counts):
+                if n_threads is not None and lib.get_num_threads() != n_threads:
+                    lib.set_num_threads(n_threads)
+        finally:
+            self._release()
 
     def __enter__(self):
         with self._lock:
             if self._depth == 0:
-                if self._controller is None:
-                    from threadpoolctl import ThreadpoolController
+                if self._libs is None:
+                    import threadpoolctl
 
-                    self._controller = ThreadpoolController()
-                self._context = self._controller.limit(limits=1, user_api="blas")
-                self._context.__enter__()
+                    controller = threadpoolctl.ThreadpoolController()
+                    self._libs = controller.select(user_api="blas").lib_controllers
+                    clear = getattr(
+                        getattr(threadpoolctl, "OpenBLASController", None),
+                        "clear_controlling_thread",
+                        None,
+                    )
+                    # (threadpoolctl < 3.6 has no controlling thread: nothing to release)
+                    self._release = (lambda: clear(force=True)) if clear else (lambda: None)
+                self._saved = tuple(lib.get_num_threads() for lib in self._libs)
+                self._set([1] * len(self._libs))
             self._depth += 1
         return self
 
@@ -45,8 +68,7 @@ class _OneBlasThread:
         with self._lock:
             self._depth -= 1
             if self._depth == 0:
-                context, self._context = self._context, None
-                context.__exit__(None, None, None)
+                self._set(self._saved)
         return False
 
 
