@@ -1,7 +1,9 @@
 """Tests for skcontact.linear_model.KernelLogisticRegression."""
 
+import importlib.util
 import pickle
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -134,9 +136,11 @@ def test_newton_and_chord_directions_solve_the_newton_system(fit_intercept):
     theta = 0.3 * rng.normal(size=n)
     b = 0.4 if fit_intercept else 0.0
     f = K @ theta + b
-    a, k_a, b_new, factor = newton._newton_direction(
-        K, f, b, y, np.sqrt(s), C, fit_intercept, np.empty((n, n))
+    work = np.empty((n, n))
+    ok, a, k_a, b_new, S, x2, denom, has_factor = newton._newton_direction(
+        K, f, b, y, np.sqrt(s), C, fit_intercept, work
     )
+    assert ok and has_factor
     d = np.append(a - theta, b_new - b)
     np.testing.assert_allclose(k_a, K @ a, rtol=1e-12, atol=1e-12)
     # textbook Newton system of C sum s log(1 + exp(-y f)) + theta K theta / 2
@@ -153,41 +157,143 @@ def test_newton_and_chord_directions_solve_the_newton_system(fit_intercept):
     if not fit_intercept:
         H, g, d = H[:n, :n], g[:n], d[:n]
     np.testing.assert_allclose(H @ d, -g, rtol=1e-8, atol=1e-8 * np.abs(g).max())
+    # the factor left in work is the Cholesky factor of B = I + C S K S
+    L = np.tril(work)
+    B = np.eye(n) + C * S[:, None] * K * S[None, :]
+    np.testing.assert_allclose(L @ L.T, B, rtol=1e-12, atol=1e-12)
     # with the factor of the current point, the chord step is the Newton step
-    d_theta, d_k_theta, d_b = newton._chord_direction(K, factor, f, y, s, C, theta)
+    d_theta, d_k_theta, d_b = newton._chord_direction(
+        K, work, S, x2, denom, fit_intercept, f, y, s, C, theta
+    )
     np.testing.assert_allclose(d_theta, a - theta, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(d_k_theta, K @ d_theta, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(d_b, b_new - b, rtol=1e-9, atol=1e-12)
 
 
-def test_chord_steps_save_factorisations(monkeypatch):
+def test_cholesky_reports_non_positive_definite():
+    rng = np.random.default_rng(22)
+    A = rng.normal(size=(12, 12))
+    spd = A @ A.T + np.eye(12)
+    work = spd.copy()
+    assert newton._cholesky(work)
+    np.testing.assert_allclose(np.tril(work), np.linalg.cholesky(spd), rtol=1e-12, atol=1e-12)
+    work = spd - 20 * np.eye(12) * np.abs(np.linalg.eigvalsh(spd)).max()
+    assert not newton._cholesky(work)
+    x = rng.normal(size=12)
+    z = x.copy()
+    work = spd.copy()
+    newton._cholesky(work)
+    newton._cho_solve(work, z)
+    np.testing.assert_allclose(spd @ z, x, rtol=1e-10, atol=1e-10)
+
+
+def _solver_inputs(K, y):
+    return newton._symmetrize(K)[0], np.where(y == 1, 1.0, -1.0)
+
+
+def test_chord_steps_save_factorisations():
     rng = np.random.default_rng(21)
     X = rng.normal(size=(150, 4))
     y = (np.sin(X[:, 0]) + 0.5 * rng.normal(size=150) > 0).astype(int)
-    K = rbf_kernel(X, gamma=0.2)
-    ref = KernelLogisticRegression(C=1.0, tol=1e-10).fit(K, y)
-
-    calls = []
-    lapack = newton.lapack
-
-    class _CountingLapack:
-        dpotrs = staticmethod(lapack.dpotrs)
-
-        @staticmethod
-        def dpotrf(*args, **kwargs):
-            calls.append(1)
-            return lapack.dpotrf(*args, **kwargs)
-
-    monkeypatch.setattr(newton, "lapack", _CountingLapack)
-    clf = KernelLogisticRegression(C=1.0, tol=1e-10).fit(K, y)
-    assert 0 < len(calls) < clf.n_iter_[0]
-    np.testing.assert_array_equal(clf.dual_coef_, ref.dual_coef_)
+    K, y_pm = _solver_inputs(rbf_kernel(X, gamma=0.2), y)
+    s = np.ones(150)
+    work = np.empty((150, 150))
+    args = (K, y_pm, s, 1.0, True, 1e-10, 100, work, np.empty(0), 0.0, False)
+    theta, b, n_iter, status, n_factor = newton._newton_solve(*args, newton._CHORD_START)
+    assert newton._STATUS[status] == "converged"
+    assert 0 < n_factor < n_iter
+    # newton_binary runs exactly this solve
+    theta2, b2, n_iter2, _ = newton.newton_binary(K, y_pm, s, 1.0, True, 1e-10, 100, work)
+    np.testing.assert_array_equal(theta2, theta)
+    assert (b2, n_iter2) == (b, n_iter)
     # and the result is the Newton-only optimum
-    monkeypatch.setattr(newton, "_CHORD_START", -1.0)
-    calls.clear()
-    newton_only = KernelLogisticRegression(C=1.0, tol=1e-10).fit(K, y)
-    assert len(calls) == newton_only.n_iter_[0]
-    np.testing.assert_allclose(clf.predict_proba(K), newton_only.predict_proba(K), atol=1e-10)
+    theta_n, b_n, n_iter_n, _, n_factor_n = newton._newton_solve(*args, -1.0)
+    assert n_factor_n == n_iter_n
+    np.testing.assert_allclose(K @ theta + b, K @ theta_n + b_n, atol=1e-9)
+
+
+# ---------------------------------------------------------------------------------------------
+# the compiled solver against the previous Python solver (kept in benchmarks/bench_klr.py)
+# ---------------------------------------------------------------------------------------------
+def _reference_solver():
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_klr.py"
+    spec = importlib.util.spec_from_file_location("_bench_klr_reference", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.reference_newton_binary
+
+
+_REFERENCE = []
+
+
+def _reference(*args):
+    if not _REFERENCE:
+        _REFERENCE.append(_reference_solver())
+    return _REFERENCE[0](*args)
+
+
+@pytest.mark.parametrize(
+    ("case", "C", "fit_intercept", "max_iter"),
+    [
+        ("rbf", 1.0, True, 100),
+        ("rbf", 30.0, False, 100),
+        ("weighted", 0.2, True, 100),
+        ("separable", 1e6, True, 100),
+        ("separable", 1e6, True, 2),
+        ("low_rank", 3.0, True, 100),
+        ("indefinite", 100.0, True, 100),
+    ],
+)
+def test_compiled_solver_matches_previous_solver(case, C, fit_intercept, max_iter):
+    rng = np.random.default_rng(23)
+    s = np.ones(60)
+    if case == "separable":
+        X, y = _separable()
+        K = rbf_kernel(X, gamma=0.1)
+        s = np.ones(40)
+    elif case == "low_rank":
+        phi = rng.normal(size=(60, 3))
+        K = phi @ phi.T
+        y = (phi[:, 0] + 0.5 * rng.normal(size=60) > 0).astype(int)
+    else:
+        X, y = _binary_data(24, 60, 3)
+        K = rbf_kernel(X, gamma=0.5)
+        if case == "weighted":
+            s = rng.uniform(0.0, 3.0, size=60)
+        if case == "indefinite":
+            K = K - 0.6 * np.eye(60)
+    K, y_pm = _solver_inputs(K, y)
+    n = K.shape[0]
+    new = newton.newton_binary(K, y_pm, s, C, fit_intercept, 1e-8, max_iter, np.empty((n, n)))
+    old = _reference(K, y_pm, s, C, fit_intercept, 1e-8, max_iter, np.empty((n, n)))
+    assert new[3] == old[3]
+    if new[3] == "not_pd":
+        assert case == "indefinite" and new[2] == old[2]
+        return
+    # Rounding differs (compiled loops vs BLAS), which can flip a chord-step decision on an
+    # ill-conditioned problem: the iteration counts agree to a step, the optimum to tolerance.
+    assert abs(new[2] - old[2]) <= 1
+    f_new, f_old = K @ new[0] + new[1], K @ old[0] + old[1]
+    np.testing.assert_allclose(f_new, f_old, rtol=0, atol=1e-7 * max(1.0, np.abs(f_old).max()))
+
+
+def test_solver_releases_the_gil_and_threads_give_identical_fits():
+    from concurrent.futures import ThreadPoolExecutor
+
+    assert newton._newton_solve.targetoptions["nogil"]
+    problems = []
+    for seed in range(6):
+        X, y = _binary_data(30 + seed, 50, 3)
+        problems.append((rbf_kernel(X, gamma=0.4), y))
+
+    def fit(problem):
+        return KernelLogisticRegression(C=5.0).fit(*problem).dual_coef_
+
+    serial = [fit(p) for p in problems]
+    with ThreadPoolExecutor(2) as pool:
+        threaded = list(pool.map(fit, problems))
+    for a, b in zip(serial, threaded):
+        np.testing.assert_array_equal(a, b)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -565,3 +671,169 @@ def test_kernel_object_non_finite_rows_raise():
     clf.kernel_ = _NaNKernel().fit(X)
     with pytest.raises(ValueError, match="non-finite value for sample 1"):
         clf.predict(X)
+
+
+# ---------------------------------------------------------------------------------------------
+# warm starts
+# ---------------------------------------------------------------------------------------------
+def _clustered_gram(n, seed):
+    rng = np.random.default_rng(seed)
+    centres = rng.normal(size=(8, 5)) * 2.0
+    X = centres[rng.integers(0, 8, size=n)] + rng.normal(size=(n, 5))
+    score = np.sin(X[:, 0]) + 0.5 * X[:, 1] * X[:, 2] - 0.2 * X[:, 3]
+    y = (score + 0.5 * rng.normal(size=n) > np.median(score)).astype(int)
+    return rbf_kernel(X, gamma=0.1), y
+
+
+def test_warm_start_along_c_path_equals_cold_with_fewer_iterations():
+    K, y = _clustered_gram(80, 2)
+    warm = KernelLogisticRegression(warm_start=True)
+    iters_warm = iters_cold = 0
+    for C in [0.1, 1.0, 10.0, 100.0, 1000.0]:
+        warm.set_params(C=C).fit(K, y)
+        cold = KernelLogisticRegression(C=C).fit(K, y)
+        f_warm, f_cold = warm.decision_function(K), cold.decision_function(K)
+        np.testing.assert_allclose(f_warm, f_cold, rtol=0, atol=1e-6 * np.abs(f_cold).max())
+        iters_warm += int(warm.n_iter_[0])
+        iters_cold += int(cold.n_iter_[0])
+    assert iters_warm < iters_cold
+
+
+def test_warm_start_starts_from_the_previous_solution():
+    X, y = _binary_data(40, 50, 3)
+    K = rbf_kernel(X, gamma=0.5)
+    clf = KernelLogisticRegression(C=10.0, warm_start=True).fit(K, y)
+    first = clf.decision_function(K)
+    assert clf.n_iter_[0] > 1
+    clf.fit(K, y)  # starts at the optimum: one step, within tol
+    np.testing.assert_array_equal(clf.n_iter_, [1])
+    np.testing.assert_allclose(clf.decision_function(K), first, atol=1e-6)
+    # multiclass: one start per one-vs-rest problem
+    y3 = np.arange(50) % 3
+    clf3 = KernelLogisticRegression(C=10.0, warm_start=True).fit(K, y3)
+    clf3.fit(K, y3)
+    np.testing.assert_array_equal(clf3.n_iter_, [1, 1, 1])
+    # warm_start=False always starts cold: a refit repeats the first fit exactly
+    cold = KernelLogisticRegression(C=10.0).fit(K, y)
+    n_iter, coef = cold.n_iter_.copy(), cold.dual_coef_.copy()
+    cold.fit(K, y)
+    np.testing.assert_array_equal(cold.n_iter_, n_iter)
+    np.testing.assert_array_equal(cold.dual_coef_, coef)
+
+
+def test_warm_start_falls_back_to_cold_for_other_n_or_classes():
+    X, y = _binary_data(41, 60, 3)
+    K = rbf_kernel(X, gamma=0.5)
+
+    def assert_cold(est, K_fit, y_fit):
+        ref = KernelLogisticRegression(C=est.C).fit(K_fit, y_fit)
+        np.testing.assert_array_equal(est.dual_coef_, ref.dual_coef_)
+        np.testing.assert_array_equal(est.intercept_, ref.intercept_)
+        np.testing.assert_array_equal(est.n_iter_, ref.n_iter_)
+
+    est = KernelLogisticRegression(C=3.0, warm_start=True).fit(K, y)
+    est.fit(K[:50, :50], y[:50])  # other number of training samples
+    assert_cold(est, K[:50, :50], y[:50])
+    est.fit(K[:50, :50], y[:50] + 1)  # same shape of dual_coef_, other classes
+    assert_cold(est, K[:50, :50], y[:50] + 1)
+    y3 = np.arange(50) % 3
+    est.fit(K[:50, :50], y3)  # other number of classes
+    assert_cold(est, K[:50, :50], y3)
+
+
+def test_warm_start_survives_the_indefinite_gram_retry():
+    X, y = _binary_data(8, 25, 3)
+    K = rbf_kernel(X, gamma=0.5) - 0.6 * np.eye(25)
+    clf = KernelLogisticRegression(C=10.0, warm_start=True)
+    with pytest.warns(UserWarning, match="not positive semi-definite"):
+        clf.fit(K, y)
+    clf.set_params(C=100.0)
+    with pytest.warns(UserWarning, match="not positive semi-definite"):
+        clf.fit(K, y)
+    with pytest.warns(UserWarning, match="not positive semi-definite"):
+        cold = KernelLogisticRegression(C=100.0).fit(K, y)
+    np.testing.assert_allclose(
+        clf.decision_function(K), cold.decision_function(K), atol=1e-6 * np.abs(K).max()
+    )
+
+
+def test_warm_start_is_validated_and_theta0_shape_checked():
+    X, y = _binary_data(42, 20, 3)
+    K = rbf_kernel(X)
+    with pytest.raises(ValueError, match="'warm_start' parameter"):
+        KernelLogisticRegression(warm_start="yes").fit(K, y)
+    work = np.empty((20, 20))
+    with pytest.raises(ValueError, match=r"one coefficient per training sample, shape \(20,\)"):
+        newton.newton_binary(
+            K, np.where(y == 1, 1.0, -1.0), np.ones(20), 1.0, True, 1e-6, 10, work, np.zeros(19)
+        )
+
+
+def test_single_blas_thread_section_limits_in_a_thread_after_the_main_thread():
+    # threadpoolctl lets only one "controlling" thread change OpenBLAS's process-wide pool:
+    # after the main thread used the section, a worker thread's section must still limit it.
+    import threading
+
+    from threadpoolctl import threadpool_info
+
+    from skcontact.linear_model._blas import _ONE_BLAS_THREAD
+
+    def blas_threads():
+        return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+
+    before = blas_threads()
+    with _ONE_BLAS_THREAD:
+        assert all(n == 1 for n in blas_threads())
+    inside = []
+
+    def work():
+        with _ONE_BLAS_THREAD:
+            inside.append(blas_threads())
+
+    thread = threading.Thread(target=work)
+    thread.start()
+    thread.join()
+    assert inside and all(n == 1 for n in inside[0])
+    assert blas_threads() == before
+
+
+def test_single_blas_thread_section_restores_when_another_thread_leaves_last():
+    # thread A enters first and stays alive (a pool worker); thread B leaves the section last
+    # and must restore the setting although A was the thread that limited it
+    import threading
+
+    from threadpoolctl import threadpool_info
+
+    from skcontact.linear_model._blas import _ONE_BLAS_THREAD
+
+    def blas_threads():
+        return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+
+    before = blas_threads()
+    a_in, b_in, a_out, done = (threading.Event() for _ in range(4))
+    seen = []
+
+    def first():
+        with _ONE_BLAS_THREAD:
+            a_in.set()
+            b_in.wait()
+        a_out.set()
+        done.wait()
+
+    def last():
+        a_in.wait()
+        with _ONE_BLAS_THREAD:
+            b_in.set()
+            a_out.wait()
+            seen.append(blas_threads())
+
+    threads = [threading.Thread(target=first), threading.Thread(target=last)]
+    for t in threads:
+        t.start()
+    threads[1].join()
+    after_last = blas_threads()  # A is still alive here
+    done.set()
+    threads[0].join()
+    assert seen and all(n == 1 for n in seen[0])
+    assert after_last == before
+    assert blas_threads() == before
