@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import numbers
+import time
 import warnings
 from typing import ClassVar
 
+import joblib
 import numpy as np
+from scipy.stats import rankdata
 from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context, clone
-from sklearn.model_selection import GridSearchCV, StratifiedKFold
+from sklearn.model_selection import GridSearchCV, ParameterGrid, StratifiedKFold, check_cv
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.utils._param_validation import Interval, StrOptions
@@ -26,6 +29,7 @@ from .kernels import (
     ProductKernel,
 )
 from .linear_model import KernelLogisticRegression
+from .model_selection._search import _shared_first_step_scores
 
 __all__ = ["ContactClassifierCV", "contact_spread", "default_param_grid"]
 
@@ -156,6 +160,156 @@ class _Candidate(ClassifierMixin, CachedParamNamesMixin, BaseEstimator):
 
     def predict_proba(self, X):
         return self.model_.predict_proba(X)
+
+
+def _lean_pipeline(representation, n_summary_features):
+    """The candidate pipeline without its frame step and the map from a candidate to its keys.
+
+    Returns ``(pipeline, to_keys)``: ``to_keys(params)`` turns a candidate's scalar parameters
+    into the pipeline's parameters, exactly the model :meth:`_Candidate.fit` builds.
+    """
+    model = _Candidate(representation=representation).build()
+    if representation == "summary":
+
+        def to_keys(p):
+            return {
+                "clf__C": p["C"],
+                "clf__kernel_params": {"gamma": float(p["gamma"]) / n_summary_features},
+            }
+
+    elif representation == "bhattacharyya":
+
+        def to_keys(p):
+            return {
+                "kernel__sigma_p": p["sigma_p"],
+                "kernel__sigma_n": p["sigma_n"],
+                "clf__C": p["C"],
+            }
+
+    else:
+
+        def to_keys(p):
+            return {
+                "kernel__k1__sigma_p": p["sigma_p"],
+                "kernel__k1__sigma_n": p["sigma_n"],
+                "kernel__k2__gamma": p["gamma"],
+                "clf__C": p["C"],
+            }
+
+    return model, to_keys
+
+
+def _product_scores(X, y, candidates, folds, n_jobs=None):
+    """Inner-CV accuracies of Bhattacharyya x moments candidates, sharing the Bhattacharyya Gram.
+
+    The moments kernel standardises with the training sets' statistics, so its values are
+    recomputed per fold (cheap: one moment vector per set); the Bhattacharyya factor is exact
+    per pair, so its Gram matrix on ``X`` is computed once per ``(sigma_p, sigma_n)`` and
+    sliced. The products are bitwise what ``ProductKernel.fit(X[train]).transform(...)``
+    returns, so the scores equal the pipeline's.
+
+    Returns ``(scores, fit_times, score_times)``, each of shape (n_candidates, n_folds).
+    """
+    shape = (len(candidates), len(folds))
+    scores, fit_times, score_times = np.empty(shape), np.empty(shape), np.empty(shape)
+    by_bhat = {}
+    for c, p in enumerate(candidates):
+        by_bhat.setdefault((p["sigma_p"], p["sigma_n"]), {}).setdefault(p["gamma"], []).append(c)
+
+    def run(task):
+        B, gamma, idx, f, share = task
+        tr, te = folds[f]
+        out = []
+        start = time.perf_counter()
+        moments = ContactMomentsKernel(gamma=gamma)
+        M_tr = np.asarray(moments.fit_transform(X[tr]), dtype=np.float64)
+        M_te = np.asarray(moments.transform(X[te]), dtype=np.float64)
+        K_tr = B[np.ix_(tr, tr)] * M_tr
+        K_te = B[np.ix_(te, tr)] * M_te
+        shared = (time.perf_counter() - start) / len(idx) + share
+        for c in idx:
+            start = time.perf_counter()
+            clf = KernelLogisticRegression(C=candidates[c]["C"], kernel="precomputed")
+            clf.fit(K_tr, y[tr])
+            fitted = time.perf_counter()
+            score = float(np.average(clf.predict(K_te) == y[te]))
+            out.append((c, f, score, fitted - start + shared, time.perf_counter() - fitted))
+        return out
+
+    tasks = []
+    for (sigma_p, sigma_n), by_gamma in by_bhat.items():
+        start = time.perf_counter()
+        bhat = BhattacharyyaKernel(sigma_p=sigma_p, sigma_n=sigma_n)
+        B = np.asarray(bhat.fit_transform(X), dtype=np.float64)
+        n_fits = sum(len(idx) for idx in by_gamma.values()) * len(folds)
+        share = (time.perf_counter() - start) / n_fits
+        for gamma, idx in by_gamma.items():
+            tasks += [(B, gamma, idx, f, share) for f in range(len(folds))]
+    if n_jobs is None or n_jobs == 1 or len(tasks) < 2:
+        results = map(run, tasks)
+    else:
+        results = joblib.Parallel(n_jobs=n_jobs, backend="threading")(
+            joblib.delayed(run)(task) for task in tasks
+        )
+    for out in results:
+        for c, f, score, fit_time, score_time in out:
+            scores[c, f], fit_times[c, f], score_times[c, f] = score, fit_time, score_time
+    return scores, fit_times, score_times
+
+
+def _grid_search_scores(X, y, candidates, folds):
+    """The candidates' scores by a plain ``GridSearchCV`` over :class:`_Candidate`."""
+    search = GridSearchCV(
+        _Candidate(),
+        [{k: [v] for k, v in p.items()} for p in candidates],
+        cv=folds,
+        refit=False,
+        error_score="raise",
+    ).fit(X, y)
+    res = search.cv_results_
+
+    def columns(name):
+        return np.column_stack([res[f"split{k}_{name}"] for k in range(len(folds))])
+
+    def tiled(name):
+        return np.tile(res[name][:, None], len(folds))
+
+    return _FoldScoresLike(columns("test_score"), tiled("mean_fit_time"), tiled("mean_score_time"))
+
+
+class _FoldScoresLike:
+    """Scores and times of :func:`_grid_search_scores`, shaped like the lean search's."""
+
+    def __init__(self, scores, fit_times, score_times):
+        self.scores, self.fit_times, self.score_times = scores, fit_times, score_times
+
+
+def _results_table(params, scores, fit_times, score_times):
+    """A ``GridSearchCV``-style ``cv_results_`` dict from per-candidate, per-fold arrays."""
+    n_candidates, n_folds = scores.shape
+    results = {"params": list(params)}
+    for key in dict.fromkeys(k for p in params for k in p):
+        column = np.ma.MaskedArray(np.empty(n_candidates, dtype=object), mask=True)
+        for i, p in enumerate(params):
+            if key in p:
+                column[i] = p[key]
+        results[f"param_{key}"] = column
+    for k in range(n_folds):
+        results[f"split{k}_test_score"] = scores[:, k].copy()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows
+        means = scores.mean(axis=1)
+        results["mean_test_score"] = means
+        results["std_test_score"] = scores.std(axis=1)
+    # GridSearchCV's ranking: "min" ranks of the means, NaN below every score
+    filled = np.where(
+        np.isnan(means), np.nanmin(means) - 1 if np.any(~np.isnan(means)) else 0, means
+    )
+    results["rank_test_score"] = rankdata(-filled, method="min").astype(np.int32)
+    for name, arr in (("fit", fit_times), ("score", score_times)):
+        results[f"mean_{name}_time"] = arr.mean(axis=1)
+        results[f"std_{name}_time"] = arr.std(axis=1)
+    return results
 
 
 def contact_spread(X, n_position_dims=3):
@@ -505,32 +659,39 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         _, counts = np.unique(y, return_counts=True)
         if isinstance(self.cv, numbers.Integral) and counts.min() < 2:
             return self._fit_without_search(X, y, grids[0], counts.min())
-        common = dict(
-            scoring=self.scoring,
-            cv=self._inner_cv(y),
-            n_jobs=self.n_jobs,
-            refit=True,
-            error_score="raise",
-        )
-        inner = common["cv"]
-        n_splits = inner.get_n_splits() if hasattr(inner, "get_n_splits") else 3
+        inner = check_cv(self._inner_cv(y), y, classifier=True)
+        n_splits = inner.get_n_splits(X, y)
         # HalvingGridSearchCV starts from 2 * n_splits * n_classes sets and needs at least
         # two rounds (factor 3) to save anything; below that the exhaustive grid is used
         too_small = len(X) < 3 * 2 * n_splits * counts.size
-        if self.search == "grid" or too_small:
-            search = GridSearchCV(_Candidate(), grids, **common)
+        if (self.search == "grid" or too_small) and self.scoring is None:
+            self.search_ = None
+            folds = list(inner.split(X, y))
+            params, scores, fit_times, score_times = self._lean_search(X, y, grids, folds)
+            self.cv_results_ = _results_table(params, scores, fit_times, score_times)
+            means = self.cv_results_["mean_test_score"]
+            best_index = int(np.argmax(np.where(np.isnan(means), -np.inf, means)))
+            best, best_score = params[best_index], float(means[best_index])
+            best_model = _Candidate(**best).fit(X, y).model_
         else:
-            # imported here: the experimental flag must not run at `import skcontact`
-            from sklearn.experimental import enable_halving_search_cv  # noqa: F401
-            from sklearn.model_selection import HalvingGridSearchCV
-
-            search = HalvingGridSearchCV(
-                _Candidate(), grids, factor=3, random_state=self.random_state, **common
+            common = dict(
+                scoring=self.scoring, cv=inner, n_jobs=self.n_jobs, refit=True, error_score="raise"
             )
-        search.fit(X, y)
-        self.search_ = search
-        self.cv_results_ = search.cv_results_
-        best = search.best_params_
+            if self.search == "grid" or too_small:
+                search = GridSearchCV(_Candidate(), grids, **common)
+            else:
+                # imported here: the experimental flag must not run at `import skcontact`
+                from sklearn.experimental import enable_halving_search_cv  # noqa: F401
+                from sklearn.model_selection import HalvingGridSearchCV
+
+                search = HalvingGridSearchCV(
+                    _Candidate(), grids, factor=3, random_state=self.random_state, **common
+                )
+            search.fit(X, y)
+            self.search_ = search
+            self.cv_results_ = search.cv_results_
+            best, best_score = search.best_params_, search.best_score_
+            best_model = search.best_estimator_.model_
         keep = default_param_grid(best["representation"], 1.0, X.n_features)
         if self.param_grid and best["representation"] in self.param_grid:
             keep = self.param_grid[best["representation"]]
@@ -539,10 +700,49 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
             "representation": best["representation"],
             **{k: best[k] for k in ("sigma_p", "sigma_n", "gamma", "C") if k in keep},
         }
-        self.best_score_ = search.best_score_
-        self.best_estimator_ = search.best_estimator_.model_
+        self.best_score_ = best_score
+        self.best_estimator_ = best_model
         self.classes_ = self.best_estimator_.classes_
         return self
+
+    def _lean_search(self, X, y, grids, folds):
+        """Every candidate's inner-CV scores, each frame aligned once, each Gram computed once.
+
+        The candidates and their order are ``GridSearchCV``'s over :class:`_Candidate`
+        (``ParameterGrid(grids)``), and so are the scores: the frame aligners learn nothing
+        from the sets they are fitted on (they read each set's own metadata), so aligning
+        all of ``X`` once and slicing gives every fold the sets ``GridSearchCV`` would give
+        it; the set kernels are exact per pair (their Gram on ``X``, sliced, is the fold's)
+        and the moments kernel, standardised on the training sets, is recomputed per fold.
+        """
+        params = list(ParameterGrid(grids))
+        shape = (len(params), len(folds))
+        scores, fit_times, score_times = np.empty(shape), np.empty(shape), np.empty(shape)
+        groups = {}
+        for i, p in enumerate(params):
+            f = next(j for j, fr in enumerate(self.frames_) if fr is p["frame"] or fr == p["frame"])
+            groups.setdefault((f, p["representation"]), []).append(i)
+        n_summary = len(ContactSummaryFeatures().fit(X[:1]).get_feature_names_out())
+        aligned = {}
+        for (f, rep), idx in groups.items():
+            if f not in aligned:
+                aligner = _frame_aligner(self.frames_[f])
+                aligned[f] = X if aligner is None else aligner.fit(X).transform(X)
+            Xf, cands = aligned[f], [params[i] for i in idx]
+            if rep == "bhattacharyya_moments":
+                result = _product_scores(Xf, y, cands, folds, n_jobs=self.n_jobs)
+            else:
+                model, to_keys = _lean_pipeline(rep, n_summary)
+                lean = _shared_first_step_scores(
+                    model, Xf, y, [to_keys(p) for p in cands], folds, n_jobs=self.n_jobs
+                )
+                if lean is None:
+                    # a first-step setting failed: GridSearchCV reports (raises) it as usual
+                    lean = _grid_search_scores(X, y, cands, folds)
+                result = lean.scores, lean.fit_times, lean.score_times
+            for out, arr in zip((scores, fit_times, score_times), result):
+                out[idx] = arr
+        return params, scores, fit_times, score_times
 
     def _fit_without_search(self, X, y, grid, smallest):
         # A class with a single training set cannot be on both sides of an inner split
