@@ -4,7 +4,8 @@ The paper's resampling protocol (:func:`skcontact.model_selection.contact_learni
 outer stratified K-fold, training sets drawn with replacement from each fold's pool at 30, 100
 and 300 sets, or the pool's largest size) on three datasets:
 
-* ``make_grasping``: contacts in the palm frame, palm pose as metadata;
+* ``make_grasping``: contacts in the palm frame for the baselines; the recommended
+  classifier gets them in the object frame with the palm pose as metadata (as ``reproduce``);
 * ``make_lifting``: world-frame contacts with the hand frame (``origin``, ``rotation``) and the
   object frame (``object_origin``, ``axis``) as metadata;
 * ``make_stacking``: world-frame contacts, interaction-frame ``origin`` and ``axis`` metadata.
@@ -65,19 +66,21 @@ BHAT_GRID = {
 
 
 def _dataset(name, n, seed):
-    """Contacts with their metadata, the baselines' paper frame, and labels."""
+    """The recommended classifier's input, the baselines' input and paper frame, and labels."""
     if name == "grasping":
         data = make_grasping(n, random_state=seed)
-        return data.contacts, None, data.target
+        # as in `skcontact reproduce grasping`: object-frame contacts with the palm pose, so
+        # that the "full" frame candidate maps them into the palm frame
+        return data.contacts_object, data.contacts, None, data.target
     if name == "lifting":
         data = make_lifting(n, random_state=seed)
         frame = ContactFrameAligner(
             frame="axis", origin="metadata", axis="metadata", origin_key="object_origin"
         )
-        return data.contacts, frame, data.target
+        return data.contacts, data.contacts, frame, data.target
     data = make_stacking(n, random_state=seed)
     frame = ContactFrameAligner(frame="axis", origin="metadata", axis="metadata")
-    return data.contacts, frame, data.target
+    return data.contacts, data.contacts, frame, data.target
 
 
 def _methods(frame, seed):
@@ -96,12 +99,12 @@ def _methods(frame, seed):
 
 
 def _run(name, args):
-    X, frame, y = _dataset(name, args.n_samples, args.seed)
+    X_rec, X, frame, y = _dataset(name, args.n_samples, args.seed)
     pool = len(X) * (args.folds - 1) // args.folds
     sizes = [s for s in args.sizes if s <= pool] or [pool]
     print(
         f"\n{name}: {len(X)} samples, {np.mean(y):.1%} positive, sizes {sizes}, "
-        f"metadata {sorted(X.metadata)}",
+        f"metadata {sorted(X_rec.metadata)}",
         flush=True,
     )
     cv = StratifiedKFold(args.folds, shuffle=True, random_state=args.seed)
@@ -112,7 +115,7 @@ def _run(name, args):
             warnings.simplefilter("ignore")
             res = contact_learning_curve(
                 est,
-                X,
+                X_rec if method == "Recommended" else X,
                 y,
                 train_sizes=sizes,
                 n_resamples=args.resamples,
@@ -129,7 +132,7 @@ def _run(name, args):
     start = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        rec = ContactClassifierCV(random_state=args.seed).fit(X[idx], y[idx])
+        rec = ContactClassifierCV(random_state=args.seed).fit(X_rec[idx], y[idx])
     fit_time = time.perf_counter() - start
     _table(name, results, sizes, fit_time, rec)
     return results

@@ -48,7 +48,7 @@ _FRAME_KEYS = {
     "object": ("object_origin", "axis"),
 }
 #: Multiples of the data's contact spread searched for sigma_p.
-_SIGMA_P_FACTORS = {"bhattacharyya": (0.5, 1.5, 4.0), "product": (1.0, 3.0)}
+_SIGMA_P_FACTORS = {"bhattacharyya": (1.0, 2.5, 6.0), "product": (1.5, 4.0)}
 #: Grids of the dimensionless parameters (normals are unit vectors, the moments standardised).
 _SIGMA_N = {"bhattacharyya": (0.1, 0.3, 1.0), "product": (0.1, 0.5)}
 _GAMMA = {
@@ -56,7 +56,7 @@ _GAMMA = {
     "bhattacharyya_count": (0.5, 2.0, 8.0),
     "summary": (0.3, 1.0, 3.0),
 }
-_C = {"kernel": (10.0, 1000.0), "summary": (1.0, 10.0, 100.0, 1000.0)}
+_C = {"kernel": (10.0, 1000.0), "summary": (1.0, 10.0, 100.0)}
 #: Contact spread used when no set has two contacts to measure it from (metres).
 _DEFAULT_SPREAD = 0.02
 
@@ -257,6 +257,31 @@ def _product_scores(X, y, candidates, folds, n_jobs=None):
     return scores, fit_times, score_times
 
 
+def _select(params, means, n_samples):
+    """Index of the selected candidate: the simplest representation within one standard error.
+
+    The best mean score ``p`` over all candidates has a binomial standard error
+    ``sqrt(p (1 - p) / n_samples)`` (each set is scored once across the inner test folds).
+    The first representation in :data:`_REPRESENTATIONS` order whose best mean is within one
+    standard error of ``p`` is selected, with its best frame and hyperparameters (first
+    best in grid order): on small training sets the inner scores of a richer
+    representation are too noisy to prefer it for a smaller gain.
+    """
+    finite = np.where(np.isnan(means), -np.inf, means)
+    best = int(np.argmax(finite))
+    if not np.isfinite(finite[best]):
+        return best
+    p = float(np.clip(finite[best], 0.0, 1.0))
+    tolerance = np.sqrt(p * (1.0 - p) / n_samples)
+    reps = np.array([q["representation"] for q in params])
+    for rep in _REPRESENTATIONS:
+        mine = np.where(reps == rep, finite, -np.inf)
+        i = int(np.argmax(mine))
+        if reps[i] == rep and mine[i] >= finite[best] - tolerance:
+            return i
+    return best
+
+
 def _grid_search_scores(X, y, candidates, folds):
     """The candidates' scores by a plain ``GridSearchCV`` over :class:`_Candidate`."""
     search = GridSearchCV(
@@ -370,7 +395,7 @@ def default_param_grid(representation, spread, n_features):
     --------
     >>> from skcontact.classifier import default_param_grid
     >>> default_param_grid("bhattacharyya_count", 0.02, 6)["sigma_p"]
-    [0.02, 0.06]
+    [0.03, 0.08]
     """
     if representation not in _REPRESENTATIONS:
         raise ValueError(
@@ -670,7 +695,7 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
             params, scores, fit_times, score_times = self._lean_search(X, y, grids, folds)
             self.cv_results_ = _results_table(params, scores, fit_times, score_times)
             means = self.cv_results_["mean_test_score"]
-            best_index = int(np.argmax(np.where(np.isnan(means), -np.inf, means)))
+            best_index = _select(params, means, len(y))
             best, best_score = params[best_index], float(means[best_index])
             best_model = _Candidate(**best).fit(X, y).model_
         else:

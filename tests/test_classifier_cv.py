@@ -178,7 +178,7 @@ def test_default_grid_is_scaled_to_the_contact_spread():
     X10 = [x * np.r_[10.0, 10.0, 10.0, 1, 1, 1] for x in X]
     assert contact_spread(X10) == pytest.approx(10 * s)
     g = default_param_grid("bhattacharyya", s, 6)
-    assert g["sigma_p"] == [0.5 * s, 1.5 * s, 4.0 * s]
+    assert g["sigma_p"] == [1.0 * s, 2.5 * s, 6.0 * s]
     assert default_param_grid("bhattacharyya", s, 3)["sigma_n"] == [0.1]
     assert set(default_param_grid("summary", s, 6)) == {"gamma", "C"}
 
@@ -189,11 +189,12 @@ def test_halving_search():
         representations=REPS, param_grid=SMALL, search="halving", random_state=0
     ).fit(X, y)
     assert clf.search_.n_iterations_ >= 2
-    # too few sets for two rounds: the exhaustive grid
+    # too few sets for two rounds: the exhaustive (lean) search over every candidate
     small = ContactClassifierCV(
         representations=REPS, param_grid=SMALL, search="halving", random_state=0
     ).fit(X[:30], y[:30])
-    assert type(small.search_).__name__ == "GridSearchCV"
+    assert small.search_ is None
+    assert len(small.cv_results_["params"]) == 4 + 1 + 1
     assert clf.best_params_["representation"] in ("bhattacharyya_count", "summary")
 
 
