@@ -276,3 +276,54 @@ def test_contact_input_formats_and_width_mismatch():
     np.testing.assert_allclose(clf.decision_function(cs[np.arange(40)]), expected, atol=1e-12)
     with pytest.raises(ValueError):
         clf.predict([x[:, :3] for x in X])
+
+
+def test_lean_search_scores_equal_a_plain_grid_search():
+    # the exhaustive path aligns each frame once and computes each Gram once; its scores must
+    # be bitwise those of GridSearchCV over the candidate pipelines on the same folds
+    from skcontact.classifier import _Candidate
+
+    rng = np.random.default_rng(11)
+    sets, y = _count_problem(30, 11)
+    meta = {"origin": rng.normal(size=(30, 3)), "axis": np.tile([0.0, 0.0, -1.0], (30, 1))}
+    X = ContactSets.from_list(sets, metadata=meta)
+    grid = {
+        "bhattacharyya": {"sigma_p": [0.01, 0.03], "sigma_n": [0.1, 1.0], "C": [10.0]},
+        "bhattacharyya_moments": {
+            "sigma_p": [0.02],
+            "sigma_n": [0.3],
+            "gamma": [0.3, 3.0],
+            "C": [1.0, 100.0],
+        },
+        "bhattacharyya_count": {"sigma_p": [0.02], "sigma_n": [0.3], "gamma": [8.0], "C": [10.0]},
+        "summary": {"gamma": [0.3, 3.0], "C": [1.0]},
+    }
+    clf = ContactClassifierCV(param_grid=grid, random_state=0).fit(X, y)
+    assert clf.search_ is None and clf.frames_ == ["given", "axis"]
+    folds = list(StratifiedKFold(3, shuffle=True, random_state=0).split(X, y))
+    gs = GridSearchCV(_Candidate(), clf._grids(X, clf.frames_), cv=folds).fit(X, y)
+    assert clf.cv_results_["params"] == gs.cv_results_["params"]
+    for key in ("split0_test_score", "split1_test_score", "split2_test_score"):
+        np.testing.assert_array_equal(clf.cv_results_[key], gs.cv_results_[key])
+    for key in ("mean_test_score", "std_test_score", "rank_test_score"):
+        np.testing.assert_array_equal(clf.cv_results_[key], gs.cv_results_[key])
+    assert list(clf.cv_results_["param_representation"]) == list(
+        gs.cv_results_["param_representation"]
+    )
+    assert set(gs.cv_results_) <= set(clf.cv_results_)
+
+
+def test_selection_prefers_the_simplest_representation_within_one_standard_error():
+    from skcontact.classifier import _select
+
+    params = [
+        {"frame": "given", "representation": "bhattacharyya", "C": 10.0},
+        {"frame": "given", "representation": "bhattacharyya", "C": 1000.0},
+        {"frame": "given", "representation": "summary", "C": 10.0},
+    ]
+    # best 0.9 on 100 sets: standard error 0.03; bhattacharyya's best (0.88) is within it
+    assert _select(params, np.array([0.85, 0.88, 0.9]), 100) == 1
+    # 0.86 is not: the best candidate wins
+    assert _select(params, np.array([0.85, 0.86, 0.9]), 100) == 2
+    # NaN scores (failed fits) never win
+    assert _select(params, np.array([np.nan, 0.5, 0.4]), 100) == 1
