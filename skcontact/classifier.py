@@ -428,9 +428,11 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
     - the **frame**, where the metadata of ``X`` allows it (see ``frames``);
     - the **hyperparameters**, on default grids scaled to the data (see Notes),
 
-    then refits the best candidate on all of ``X``. Every candidate's Gram matrix is computed
-    once per setting and sliced for the inner folds (the kernel cache), so the search costs
-    about one Gram matrix per setting. Ties go to the first candidate in the order above.
+    then refits the selected candidate on all of ``X``. The exhaustive search aligns each
+    frame once and computes each kernel setting's Gram matrix once on ``X``, sliced for the
+    inner folds, so it costs about one Gram matrix per setting; its scores are those of
+    :class:`~sklearn.model_selection.GridSearchCV` over the same candidates and folds. The
+    selection prefers the simplest representation within one standard error (see Notes).
 
     Parameters
     ----------
@@ -454,7 +456,9 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         (keys ``sigma_p``, ``sigma_n``, ``gamma``, ``C``; ``gamma`` of ``"summary"`` is per
         standardised feature). Entries for representations not searched are ignored.
     search : {"grid", "halving"}, default="grid"
-        Exhaustive search (:class:`~sklearn.model_selection.GridSearchCV`), or successive
+        Exhaustive search (every candidate on every inner fold, the first-step outputs
+        shared; with a ``scoring`` other than None it runs as
+        :class:`~sklearn.model_selection.GridSearchCV`), or successive
         halving over training-set size
         (:class:`~sklearn.model_selection.HalvingGridSearchCV`, ``factor=3``), several times
         cheaper for large ``n`` (a few hundred sets and more); the exhaustive grid is used
@@ -466,10 +470,12 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         grid, with a warning (``best_score_`` is NaN, ``cv_results_`` empty, ``search_``
         None).
     scoring : str or callable, default=None
-        Selection score (None: accuracy).
+        Selection score (None: accuracy, with the one-standard-error rule of the Notes; any
+        other score selects the best mean, as ``GridSearchCV``).
     n_jobs : int, default=None
-        Parallel candidates (joblib). The kernel cache is per process, so ``None`` (serial)
-        is usually fastest for small ``n``.
+        Parallel (candidate, fold) fits of the exhaustive search, on threads (the kernel
+        cache and the shared Gram matrices stay in one process); the processes of joblib for
+        ``search="halving"`` or a custom ``scoring``.
     random_state : int, RandomState instance or None, default=None
         Shuffling of the inner folds and the subsamples of ``search="halving"``.
 
@@ -478,15 +484,22 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
     best_params_ : dict
         The selected ``frame``, ``representation`` and hyperparameters.
     best_score_ : float
-        Mean inner cross-validation score of the selected candidate.
+        Mean inner cross-validation score of the selected candidate (not always the highest
+        in ``cv_results_``: see the selection rule in the Notes).
     best_estimator_ : sklearn.pipeline.Pipeline
         The selected pipeline (frame aligner if any, kernel or features, classifier), refitted
         on all of ``X``.
     cv_results_ : dict of ndarray
-        The search's ``cv_results_`` (columns ``param_frame``, ``param_representation``,
-        ``param_sigma_p``, ...).
-    search_ : GridSearchCV or HalvingGridSearchCV
-        The fitted search.
+        In the style of ``GridSearchCV.cv_results_``, one entry per candidate: ``params``
+        (list of dict), masked columns ``param_frame``, ``param_representation``,
+        ``param_sigma_p``, ``param_sigma_n``, ``param_gamma``, ``param_C``,
+        ``split{k}_test_score``, ``mean_test_score``, ``std_test_score``,
+        ``rank_test_score`` (rank of the mean), ``mean_fit_time``, ``std_fit_time``,
+        ``mean_score_time`` and ``std_score_time`` (seconds; the shared first-step time is
+        divided among the fits that use it).
+    search_ : HalvingGridSearchCV, GridSearchCV or None
+        The fitted scikit-learn search for ``search="halving"`` or a custom ``scoring``;
+        None for the exhaustive search (and without a search).
     contact_spread_ : float
         The within-set spread of the training contacts the default grids were scaled by.
     frames_ : list
@@ -506,17 +519,27 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
     median within-set spread of the contact positions of the training data
     (:func:`skcontact.classifier.contact_spread`, metres):
 
-    - ``"bhattacharyya"``: ``sigma_p`` in ``s x {0.5, 1.5, 4}``, ``sigma_n`` in
+    - ``"bhattacharyya"``: ``sigma_p`` in ``s x {1, 2.5, 6}``, ``sigma_n`` in
       ``{0.1, 0.3, 1}``, ``C`` in ``{10, 1000}`` (18 settings);
-    - the two products: ``sigma_p`` in ``s x {1, 3}``, ``sigma_n`` in ``{0.1, 0.5}``,
+    - the two products: ``sigma_p`` in ``s x {1.5, 4}``, ``sigma_n`` in ``{0.1, 0.5}``,
       ``gamma`` in ``{0.3, 1, 3}`` (moments) or ``{0.5, 2, 8}`` (count), ``C`` in ``{10, 1000}``
       (24 settings each);
     - ``"summary"``: ``gamma`` in ``{0.3, 1, 3}`` per standardised feature, ``C`` in
-      ``{1, 10, 100, 1000}`` (12 settings).
+      ``{1, 10, 100}`` (9 settings).
+
+    The ``sigma_p`` factors span ``s`` to ``6 s``: on the bundled datasets (``s`` from about
+    6 mm for stacking to 26 mm for grasping) that covers the paper's ISO range of 5 mm to
+    15 cm, and no setting is below the typical spread (smaller ones overfit small sets).
 
     ``sigma_n`` is searched only when the contacts have normal dimensions (``d > 3``). The
     grid is repeated for every candidate frame. Small grids on purpose: on 30-300 training
     sets, every extra setting is another chance for the inner search to overfit its folds.
+
+    **Selection rule** (accuracy scoring). With ``p`` the best mean inner score and ``n``
+    the number of training sets, the first representation in the order above whose best
+    mean is at least ``p - sqrt(p (1 - p) / n)`` (one binomial standard error) is selected,
+    with its best frame and hyperparameters (ties: the first in ``cv_results_`` order). A
+    richer representation must beat a simpler one by more than the inner-CV noise.
 
     **Honest selection.** Only ``X``, ``y`` and the frame metadata named above enter the
     search; the cache shares Gram entries between views of one dataset but never changes a
