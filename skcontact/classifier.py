@@ -535,12 +535,13 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
     grid is repeated for every candidate frame. Small grids on purpose: on 30-300 training
     sets, every extra setting is another chance for the inner search to overfit its folds.
 
-    **Selection rule** (the exhaustive search with accuracy scoring; ``search="halving"``
-    and a custom ``scoring`` take the best mean, as scikit-learn's searches do). With ``p`` the best mean inner score and ``n``
-    the number of training sets, the first representation in the order above whose best
-    mean is at least ``p - sqrt(p (1 - p) / n)`` (one binomial standard error) is selected,
-    with its best frame and hyperparameters (ties: the first in ``cv_results_`` order). A
-    richer representation must beat a simpler one by more than the inner-CV noise.
+    **Selection rule** of the exhaustive search with accuracy scoring (``search="halving"``
+    and a custom ``scoring`` take the best mean, as scikit-learn's searches do). With ``p``
+    the best mean inner score and ``n`` the number of training sets, the first
+    representation in the order above whose best mean is at least
+    ``p - sqrt(p (1 - p) / n)`` (one binomial standard error) is selected, with its best
+    frame and hyperparameters (ties: the first in ``cv_results_`` order). A richer
+    representation must beat a simpler one by more than the inner-CV noise.
 
     **Honest selection.** Only ``X``, ``y`` and the frame metadata named above enter the
     search; the cache shares Gram entries between views of one dataset but never changes a
