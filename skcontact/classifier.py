@@ -11,7 +11,13 @@ import joblib
 import numpy as np
 from scipy.stats import rankdata
 from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context, clone
-from sklearn.model_selection import GridSearchCV, ParameterGrid, StratifiedKFold, check_cv
+from sklearn.model_selection import (
+    GridSearchCV,
+    ParameterGrid,
+    StratifiedGroupKFold,
+    StratifiedKFold,
+    check_cv,
+)
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.utils._param_validation import Interval, StrOptions
@@ -282,6 +288,23 @@ def _select(params, means, n_samples):
     return best
 
 
+def _duplicate_groups(X):
+    """Group ids of identical contact sets (same contacts and metadata), or None if all differ.
+
+    Training sets drawn with replacement (the paper's protocol) repeat sets; an inner split
+    that puts copies of one set on both sides scores memorisation, which favours the
+    narrowest kernels. Grouping the copies keeps each set on one side.
+    """
+    keys = sorted(X.metadata)
+    meta = {k: np.ascontiguousarray(X.metadata[k]) for k in keys}
+    ids, groups = {}, np.empty(len(X), dtype=np.int64)
+    for i, x in enumerate(X):
+        x = np.ascontiguousarray(x)
+        key = (x.shape, x.tobytes(), *(meta[k][i].tobytes() for k in keys))
+        groups[i] = ids.setdefault(key, len(ids))
+    return None if len(ids) == len(X) else groups
+
+
 def _grid_search_scores(X, y, candidates, folds):
     """The candidates' scores by a plain ``GridSearchCV`` over :class:`_Candidate`."""
     search = GridSearchCV(
@@ -465,7 +488,10 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         when ``X`` is too small for two halving rounds (``n < 6 x n_splits x n_classes``).
     cv : int or cross-validation generator, default=3
         Inner cross-validation. An int ``k`` gives ``StratifiedKFold(min(k, c),
-        shuffle=True)`` with ``c`` the smallest class count; with ``c = 1`` there is no
+        shuffle=True)`` with ``c`` the smallest class count, or, when ``X`` repeats sets
+        (identical contacts and metadata, as in training sets drawn with replacement),
+        ``StratifiedGroupKFold`` keeping the copies of a set on one side of every split
+        (a copy on both sides would reward memorisation); with ``c = 1`` there is no
         search: the first representation and frame are fitted at the middle value of each
         grid, with a warning (``best_score_`` is NaN, ``cv_results_`` empty, ``search_``
         None).
@@ -668,15 +694,22 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
             )
         return grids
 
-    def _inner_cv(self, y):
+    def _inner_cv(self, y, groups=None):
+        """The inner splitter and the groups to split by (None: plain stratified folds)."""
         if not isinstance(self.cv, numbers.Integral):
-            return self.cv
+            return self.cv, None
         _, counts = np.unique(y, return_counts=True)
-        return StratifiedKFold(
-            n_splits=int(min(self.cv, counts.min())),
-            shuffle=True,
-            random_state=self.random_state,
-        )
+        n_splits = int(min(self.cv, counts.min()))
+        if groups is not None:
+            # each class needs a group per fold, or a fold would miss the class
+            distinct = min(np.unique(groups[y == c]).size for c in np.unique(y))
+            if distinct >= n_splits:
+                splitter = StratifiedGroupKFold(
+                    n_splits=n_splits, shuffle=True, random_state=self.random_state
+                )
+                return splitter, groups
+        splitter = StratifiedKFold(n_splits=n_splits, shuffle=True, random_state=self.random_state)
+        return splitter, None
 
     # ------------------------------------------------------------------ API
     @_fit_context(prefer_skip_nested_validation=True)
@@ -709,14 +742,16 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         _, counts = np.unique(y, return_counts=True)
         if isinstance(self.cv, numbers.Integral) and counts.min() < 2:
             return self._fit_without_search(X, y, grids[0], counts.min())
-        inner = check_cv(self._inner_cv(y), y, classifier=True)
-        n_splits = inner.get_n_splits(X, y)
+        groups = _duplicate_groups(X) if isinstance(self.cv, numbers.Integral) else None
+        inner, groups = self._inner_cv(y, groups)
+        inner = check_cv(inner, y, classifier=True)
+        n_splits = inner.get_n_splits(X, y, groups)
         # HalvingGridSearchCV starts from 2 * n_splits * n_classes sets and needs at least
         # two rounds (factor 3) to save anything; below that the exhaustive grid is used
         too_small = len(X) < 3 * 2 * n_splits * counts.size
         if (self.search == "grid" or too_small) and self.scoring is None:
             self.search_ = None
-            folds = list(inner.split(X, y))
+            folds = list(inner.split(X, y, groups))
             params, scores, fit_times, score_times = self._lean_search(X, y, grids, folds)
             self.cv_results_ = _results_table(params, scores, fit_times, score_times)
             means = self.cv_results_["mean_test_score"]
@@ -737,7 +772,7 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
                 search = HalvingGridSearchCV(
                     _Candidate(), grids, factor=3, random_state=self.random_state, **common
                 )
-            search.fit(X, y)
+            search.fit(X, y, groups=groups)
             self.search_ = search
             self.cv_results_ = search.cv_results_
             best, best_score = search.best_params_, search.best_score_

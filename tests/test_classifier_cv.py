@@ -327,3 +327,31 @@ def test_selection_prefers_the_simplest_representation_within_one_standard_error
     assert _select(params, np.array([0.85, 0.86, 0.9]), 100) == 2
     # NaN scores (failed fits) never win
     assert _select(params, np.array([np.nan, 0.5, 0.4]), 100) == 1
+
+
+def test_copies_of_a_set_stay_on_one_side_of_every_inner_split():
+    # training sets drawn with replacement repeat sets; an inner split with a copy on both
+    # sides would reward memorisation
+    from sklearn.model_selection import StratifiedGroupKFold
+
+    from skcontact.classifier import _Candidate, _duplicate_groups
+
+    sets, y = _count_problem(24, 12)
+    base = ContactSets.from_list(sets, metadata={"m": np.arange(24.0)[:, None]})
+    assert _duplicate_groups(base) is None
+    idx = np.random.default_rng(0).choice(24, size=36, replace=True)
+    X = base[idx]
+    groups = _duplicate_groups(X)
+    np.testing.assert_array_equal(groups[:, None] == groups[None, :], idx[:, None] == idx[None, :])
+    # same contacts but different metadata: different sets
+    twins = ContactSets.from_list([sets[0], sets[0]], metadata={"m": [[0.0], [1.0]]})
+    assert _duplicate_groups(twins) is None
+    grid = {"bhattacharyya": {"sigma_p": [0.005, 0.05], "sigma_n": [0.3], "C": [10.0]}}
+    clf = ContactClassifierCV(["bhattacharyya"], param_grid=grid, random_state=0).fit(X, y[idx])
+    splitter = StratifiedGroupKFold(3, shuffle=True, random_state=0)
+    folds = list(splitter.split(np.zeros(36), y[idx], groups))
+    for tr, te in folds:
+        assert not set(idx[tr]) & set(idx[te])
+    gs = GridSearchCV(_Candidate(), clf._grids(X, clf.frames_), cv=folds).fit(X, y[idx])
+    for key in ("split0_test_score", "split1_test_score", "split2_test_score"):
+        np.testing.assert_array_equal(clf.cv_results_[key], gs.cv_results_[key])
