@@ -355,3 +355,11 @@ def test_copies_of_a_set_stay_on_one_side_of_every_inner_split():
     gs = GridSearchCV(_Candidate(), clf._grids(X, clf.frames_), cv=folds).fit(X, y[idx])
     for key in ("split0_test_score", "split1_test_score", "split2_test_score"):
         np.testing.assert_array_equal(clf.cv_results_[key], gs.cv_results_[key])
+
+
+def test_a_failing_grid_setting_is_reported_naming_the_parameter():
+    # the shared first step cannot be computed; the plain search raises the kernel's error
+    X, y = _count_problem(30, 13)
+    grid = {"bhattacharyya": {"sigma_p": [-0.01], "sigma_n": [0.3], "C": [10.0]}}
+    with pytest.raises(ValueError, match="sigma_p"):
+        ContactClassifierCV(["bhattacharyya"], param_grid=grid, random_state=0).fit(X, y)
