@@ -63,6 +63,8 @@ _GAMMA = {
     "summary": (0.3, 1.0, 3.0),
 }
 _C = {"kernel": (10.0, 1000.0), "summary": (1.0, 10.0, 100.0)}
+#: Tolerance of the selection rule in binomial standard errors of the best mean score.
+_SE_FACTOR = 1.0
 #: Contact spread used when no set has two contacts to measure it from (metres).
 _DEFAULT_SPREAD = 0.02
 
@@ -278,7 +280,7 @@ def _select(params, means, n_samples):
     if not np.isfinite(finite[best]):
         return best
     p = float(np.clip(finite[best], 0.0, 1.0))
-    tolerance = np.sqrt(p * (1.0 - p) / n_samples)
+    tolerance = _SE_FACTOR * np.sqrt(p * (1.0 - p) / n_samples)
     reps = np.array([q["representation"] for q in params])
     for rep in _REPRESENTATIONS:
         mine = np.where(reps == rep, finite, -np.inf)
