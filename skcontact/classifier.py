@@ -3,12 +3,21 @@
 from __future__ import annotations
 
 import numbers
+import time
 import warnings
 from typing import ClassVar
 
+import joblib
 import numpy as np
+from scipy.stats import rankdata
 from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context, clone
-from sklearn.model_selection import GridSearchCV, StratifiedKFold
+from sklearn.model_selection import (
+    GridSearchCV,
+    ParameterGrid,
+    StratifiedGroupKFold,
+    StratifiedKFold,
+    check_cv,
+)
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.utils._param_validation import Interval, StrOptions
@@ -26,6 +35,7 @@ from .kernels import (
     ProductKernel,
 )
 from .linear_model import KernelLogisticRegression
+from .model_selection._search import _shared_first_step_scores
 
 __all__ = ["ContactClassifierCV", "contact_spread", "default_param_grid"]
 
@@ -44,7 +54,7 @@ _FRAME_KEYS = {
     "object": ("object_origin", "axis"),
 }
 #: Multiples of the data's contact spread searched for sigma_p.
-_SIGMA_P_FACTORS = {"bhattacharyya": (0.5, 1.5, 4.0), "product": (1.0, 3.0)}
+_SIGMA_P_FACTORS = {"bhattacharyya": (1.0, 2.5, 6.0), "product": (1.5, 4.0)}
 #: Grids of the dimensionless parameters (normals are unit vectors, the moments standardised).
 _SIGMA_N = {"bhattacharyya": (0.1, 0.3, 1.0), "product": (0.1, 0.5)}
 _GAMMA = {
@@ -52,7 +62,9 @@ _GAMMA = {
     "bhattacharyya_count": (0.5, 2.0, 8.0),
     "summary": (0.3, 1.0, 3.0),
 }
-_C = {"kernel": (10.0, 1000.0), "summary": (1.0, 10.0, 100.0, 1000.0)}
+_C = {"kernel": (10.0, 1000.0), "summary": (1.0, 10.0, 100.0)}
+#: Tolerance of the selection rule in binomial standard errors of the best mean score.
+_SE_FACTOR = 1.0
 #: Contact spread used when no set has two contacts to measure it from (metres).
 _DEFAULT_SPREAD = 0.02
 
@@ -158,6 +170,198 @@ class _Candidate(ClassifierMixin, CachedParamNamesMixin, BaseEstimator):
         return self.model_.predict_proba(X)
 
 
+def _lean_pipeline(representation, n_summary_features):
+    """The candidate pipeline without its frame step and the map from a candidate to its keys.
+
+    Returns ``(pipeline, to_keys)``: ``to_keys(params)`` turns a candidate's scalar parameters
+    into the pipeline's parameters, exactly the model :meth:`_Candidate.fit` builds.
+    """
+    model = _Candidate(representation=representation).build()
+    if representation == "summary":
+
+        def to_keys(p):
+            return {
+                "clf__C": p["C"],
+                "clf__kernel_params": {"gamma": float(p["gamma"]) / n_summary_features},
+            }
+
+    elif representation == "bhattacharyya":
+
+        def to_keys(p):
+            return {
+                "kernel__sigma_p": p["sigma_p"],
+                "kernel__sigma_n": p["sigma_n"],
+                "clf__C": p["C"],
+            }
+
+    else:
+
+        def to_keys(p):
+            return {
+                "kernel__k1__sigma_p": p["sigma_p"],
+                "kernel__k1__sigma_n": p["sigma_n"],
+                "kernel__k2__gamma": p["gamma"],
+                "clf__C": p["C"],
+            }
+
+    return model, to_keys
+
+
+def _product_scores(X, y, candidates, folds, n_jobs=None):
+    """Inner-CV accuracies of Bhattacharyya x moments candidates, sharing the Bhattacharyya Gram.
+
+    The moments kernel standardises with the training sets' statistics, so its values are
+    recomputed per fold (cheap: one moment vector per set); the Bhattacharyya factor is exact
+    per pair, so its Gram matrix on ``X`` is computed once per ``(sigma_p, sigma_n)`` and
+    sliced. The products are bitwise what ``ProductKernel.fit(X[train]).transform(...)``
+    returns, so the scores equal the pipeline's.
+
+    Returns ``(scores, fit_times, score_times)``, each of shape (n_candidates, n_folds).
+    """
+    shape = (len(candidates), len(folds))
+    scores, fit_times, score_times = np.empty(shape), np.empty(shape), np.empty(shape)
+    by_bhat = {}
+    for c, p in enumerate(candidates):
+        by_bhat.setdefault((p["sigma_p"], p["sigma_n"]), {}).setdefault(p["gamma"], []).append(c)
+
+    def run(task):
+        B, gamma, idx, f, share = task
+        tr, te = folds[f]
+        out = []
+        start = time.perf_counter()
+        moments = ContactMomentsKernel(gamma=gamma)
+        M_tr = np.asarray(moments.fit_transform(X[tr]), dtype=np.float64)
+        M_te = np.asarray(moments.transform(X[te]), dtype=np.float64)
+        K_tr = B[np.ix_(tr, tr)] * M_tr
+        K_te = B[np.ix_(te, tr)] * M_te
+        shared = (time.perf_counter() - start) / len(idx) + share
+        for c in idx:
+            start = time.perf_counter()
+            clf = KernelLogisticRegression(C=candidates[c]["C"], kernel="precomputed")
+            clf.fit(K_tr, y[tr])
+            fitted = time.perf_counter()
+            score = float(np.average(clf.predict(K_te) == y[te]))
+            out.append((c, f, score, fitted - start + shared, time.perf_counter() - fitted))
+        return out
+
+    tasks = []
+    for (sigma_p, sigma_n), by_gamma in by_bhat.items():
+        start = time.perf_counter()
+        bhat = BhattacharyyaKernel(sigma_p=sigma_p, sigma_n=sigma_n)
+        B = np.asarray(bhat.fit_transform(X), dtype=np.float64)
+        n_fits = sum(len(idx) for idx in by_gamma.values()) * len(folds)
+        share = (time.perf_counter() - start) / n_fits
+        for gamma, idx in by_gamma.items():
+            tasks += [(B, gamma, idx, f, share) for f in range(len(folds))]
+    if n_jobs is None or n_jobs == 1 or len(tasks) < 2:
+        results = map(run, tasks)
+    else:
+        results = joblib.Parallel(n_jobs=n_jobs, backend="threading")(
+            joblib.delayed(run)(task) for task in tasks
+        )
+    for out in results:
+        for c, f, score, fit_time, score_time in out:
+            scores[c, f], fit_times[c, f], score_times[c, f] = score, fit_time, score_time
+    return scores, fit_times, score_times
+
+
+def _select(params, means, n_samples):
+    """Index of the selected candidate: the simplest representation within one standard error.
+
+    The best mean score ``p`` over all candidates has a binomial standard error
+    ``sqrt(p (1 - p) / n_samples)`` (each set is scored once across the inner test folds).
+    The first representation in :data:`_REPRESENTATIONS` order whose best mean is within one
+    standard error of ``p`` is selected, with its best frame and hyperparameters (first
+    best in grid order): on small training sets the inner scores of a richer
+    representation are too noisy to prefer it for a smaller gain.
+    """
+    finite = np.where(np.isnan(means), -np.inf, means)
+    best = int(np.argmax(finite))
+    if not np.isfinite(finite[best]):
+        return best
+    p = float(np.clip(finite[best], 0.0, 1.0))
+    tolerance = _SE_FACTOR * np.sqrt(p * (1.0 - p) / n_samples)
+    reps = np.array([q["representation"] for q in params])
+    for rep in _REPRESENTATIONS:
+        mine = np.where(reps == rep, finite, -np.inf)
+        i = int(np.argmax(mine))
+        if reps[i] == rep and mine[i] >= finite[best] - tolerance:
+            return i
+    return best
+
+
+def _duplicate_groups(X):
+    """Group ids of identical contact sets (same contacts and metadata), or None if all differ.
+
+    Training sets drawn with replacement (the paper's protocol) repeat sets; an inner split
+    that puts copies of one set on both sides scores memorisation, which favours the
+    narrowest kernels. Grouping the copies keeps each set on one side.
+    """
+    keys = sorted(X.metadata)
+    meta = {k: np.ascontiguousarray(X.metadata[k]) for k in keys}
+    ids, groups = {}, np.empty(len(X), dtype=np.int64)
+    for i, x in enumerate(X):
+        x = np.ascontiguousarray(x)
+        key = (x.shape, x.tobytes(), *(meta[k][i].tobytes() for k in keys))
+        groups[i] = ids.setdefault(key, len(ids))
+    return None if len(ids) == len(X) else groups
+
+
+def _grid_search_scores(X, y, candidates, folds):
+    """The candidates' scores by a plain ``GridSearchCV`` over :class:`_Candidate`."""
+    search = GridSearchCV(
+        _Candidate(),
+        [{k: [v] for k, v in p.items()} for p in candidates],
+        cv=folds,
+        refit=False,
+        error_score="raise",
+    ).fit(X, y)
+    res = search.cv_results_
+
+    def columns(name):
+        return np.column_stack([res[f"split{k}_{name}"] for k in range(len(folds))])
+
+    def tiled(name):
+        return np.tile(res[name][:, None], len(folds))
+
+    return _FoldScoresLike(columns("test_score"), tiled("mean_fit_time"), tiled("mean_score_time"))
+
+
+class _FoldScoresLike:
+    """Scores and times of :func:`_grid_search_scores`, shaped like the lean search's."""
+
+    def __init__(self, scores, fit_times, score_times):
+        self.scores, self.fit_times, self.score_times = scores, fit_times, score_times
+
+
+def _results_table(params, scores, fit_times, score_times):
+    """A ``GridSearchCV``-style ``cv_results_`` dict from per-candidate, per-fold arrays."""
+    n_candidates, n_folds = scores.shape
+    results = {"params": list(params)}
+    for key in dict.fromkeys(k for p in params for k in p):
+        column = np.ma.MaskedArray(np.empty(n_candidates, dtype=object), mask=True)
+        for i, p in enumerate(params):
+            if key in p:
+                column[i] = p[key]
+        results[f"param_{key}"] = column
+    for k in range(n_folds):
+        results[f"split{k}_test_score"] = scores[:, k].copy()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows
+        means = scores.mean(axis=1)
+        results["mean_test_score"] = means
+        results["std_test_score"] = scores.std(axis=1)
+    # GridSearchCV's ranking: "min" ranks of the means, NaN below every score
+    filled = np.where(
+        np.isnan(means), np.nanmin(means) - 1 if np.any(~np.isnan(means)) else 0, means
+    )
+    results["rank_test_score"] = rankdata(-filled, method="min").astype(np.int32)
+    for name, arr in (("fit", fit_times), ("score", score_times)):
+        results[f"mean_{name}_time"] = arr.mean(axis=1)
+        results[f"std_{name}_time"] = arr.std(axis=1)
+    return results
+
+
 def contact_spread(X, n_position_dims=3):
     """Typical spread of the contact positions within one set (metres).
 
@@ -216,7 +420,7 @@ def default_param_grid(representation, spread, n_features):
     --------
     >>> from skcontact.classifier import default_param_grid
     >>> default_param_grid("bhattacharyya_count", 0.02, 6)["sigma_p"]
-    [0.02, 0.06]
+    [0.03, 0.08]
     """
     if representation not in _REPRESENTATIONS:
         raise ValueError(
@@ -249,9 +453,11 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
     - the **frame**, where the metadata of ``X`` allows it (see ``frames``);
     - the **hyperparameters**, on default grids scaled to the data (see Notes),
 
-    then refits the best candidate on all of ``X``. Every candidate's Gram matrix is computed
-    once per setting and sliced for the inner folds (the kernel cache), so the search costs
-    about one Gram matrix per setting. Ties go to the first candidate in the order above.
+    then refits the selected candidate on all of ``X``. The exhaustive search aligns each
+    frame once and computes each kernel setting's Gram matrix once on ``X``, sliced for the
+    inner folds, so it costs about one Gram matrix per setting; its scores are those of
+    :class:`~sklearn.model_selection.GridSearchCV` over the same candidates and folds. The
+    selection prefers the simplest representation within one standard error (see Notes).
 
     Parameters
     ----------
@@ -275,22 +481,29 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         (keys ``sigma_p``, ``sigma_n``, ``gamma``, ``C``; ``gamma`` of ``"summary"`` is per
         standardised feature). Entries for representations not searched are ignored.
     search : {"grid", "halving"}, default="grid"
-        Exhaustive search (:class:`~sklearn.model_selection.GridSearchCV`), or successive
+        Exhaustive search (every candidate on every inner fold, the first-step outputs
+        shared; with a ``scoring`` other than None it runs as
+        :class:`~sklearn.model_selection.GridSearchCV`), or successive
         halving over training-set size
         (:class:`~sklearn.model_selection.HalvingGridSearchCV`, ``factor=3``), several times
         cheaper for large ``n`` (a few hundred sets and more); the exhaustive grid is used
         when ``X`` is too small for two halving rounds (``n < 6 x n_splits x n_classes``).
     cv : int or cross-validation generator, default=3
         Inner cross-validation. An int ``k`` gives ``StratifiedKFold(min(k, c),
-        shuffle=True)`` with ``c`` the smallest class count; with ``c = 1`` there is no
+        shuffle=True)`` with ``c`` the smallest class count, or, when ``X`` repeats sets
+        (identical contacts and metadata, as in training sets drawn with replacement),
+        ``StratifiedGroupKFold`` keeping the copies of a set on one side of every split
+        (a copy on both sides would reward memorisation); with ``c = 1`` there is no
         search: the first representation and frame are fitted at the middle value of each
         grid, with a warning (``best_score_`` is NaN, ``cv_results_`` empty, ``search_``
         None).
     scoring : str or callable, default=None
-        Selection score (None: accuracy).
+        Selection score (None: accuracy, with the one-standard-error rule of the Notes; any
+        other score selects the best mean, as ``GridSearchCV``).
     n_jobs : int, default=None
-        Parallel candidates (joblib). The kernel cache is per process, so ``None`` (serial)
-        is usually fastest for small ``n``.
+        Parallel (candidate, fold) fits of the exhaustive search, on threads (the kernel
+        cache and the shared Gram matrices stay in one process); the processes of joblib for
+        ``search="halving"`` or a custom ``scoring``.
     random_state : int, RandomState instance or None, default=None
         Shuffling of the inner folds and the subsamples of ``search="halving"``.
 
@@ -299,15 +512,22 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
     best_params_ : dict
         The selected ``frame``, ``representation`` and hyperparameters.
     best_score_ : float
-        Mean inner cross-validation score of the selected candidate.
+        Mean inner cross-validation score of the selected candidate (not always the highest
+        in ``cv_results_``: see the selection rule in the Notes).
     best_estimator_ : sklearn.pipeline.Pipeline
         The selected pipeline (frame aligner if any, kernel or features, classifier), refitted
         on all of ``X``.
     cv_results_ : dict of ndarray
-        The search's ``cv_results_`` (columns ``param_frame``, ``param_representation``,
-        ``param_sigma_p``, ...).
-    search_ : GridSearchCV or HalvingGridSearchCV
-        The fitted search.
+        In the style of ``GridSearchCV.cv_results_``, one entry per candidate: ``params``
+        (list of dict), masked columns ``param_frame``, ``param_representation``,
+        ``param_sigma_p``, ``param_sigma_n``, ``param_gamma``, ``param_C``,
+        ``split{k}_test_score``, ``mean_test_score``, ``std_test_score``,
+        ``rank_test_score`` (rank of the mean), ``mean_fit_time``, ``std_fit_time``,
+        ``mean_score_time`` and ``std_score_time`` (seconds; the shared first-step time is
+        divided among the fits that use it).
+    search_ : HalvingGridSearchCV, GridSearchCV or None
+        The fitted scikit-learn search for ``search="halving"`` or a custom ``scoring``;
+        None for the exhaustive search (and without a search).
     contact_spread_ : float
         The within-set spread of the training contacts the default grids were scaled by.
     frames_ : list
@@ -327,17 +547,29 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
     median within-set spread of the contact positions of the training data
     (:func:`skcontact.classifier.contact_spread`, metres):
 
-    - ``"bhattacharyya"``: ``sigma_p`` in ``s x {0.5, 1.5, 4}``, ``sigma_n`` in
+    - ``"bhattacharyya"``: ``sigma_p`` in ``s x {1, 2.5, 6}``, ``sigma_n`` in
       ``{0.1, 0.3, 1}``, ``C`` in ``{10, 1000}`` (18 settings);
-    - the two products: ``sigma_p`` in ``s x {1, 3}``, ``sigma_n`` in ``{0.1, 0.5}``,
+    - the two products: ``sigma_p`` in ``s x {1.5, 4}``, ``sigma_n`` in ``{0.1, 0.5}``,
       ``gamma`` in ``{0.3, 1, 3}`` (moments) or ``{0.5, 2, 8}`` (count), ``C`` in ``{10, 1000}``
       (24 settings each);
     - ``"summary"``: ``gamma`` in ``{0.3, 1, 3}`` per standardised feature, ``C`` in
-      ``{1, 10, 100, 1000}`` (12 settings).
+      ``{1, 10, 100}`` (9 settings).
+
+    The ``sigma_p`` factors span ``s`` to ``6 s``: on the bundled datasets (``s`` from about
+    6 mm for stacking to 26 mm for grasping) that covers the paper's ISO range of 5 mm to
+    15 cm, and no setting is below the typical spread (smaller ones overfit small sets).
 
     ``sigma_n`` is searched only when the contacts have normal dimensions (``d > 3``). The
     grid is repeated for every candidate frame. Small grids on purpose: on 30-300 training
     sets, every extra setting is another chance for the inner search to overfit its folds.
+
+    **Selection rule** of the exhaustive search with accuracy scoring (``search="halving"``
+    and a custom ``scoring`` take the best mean, as scikit-learn's searches do). With ``p``
+    the best mean inner score and ``n`` the number of training sets, the first
+    representation in the order above whose best mean is at least
+    ``p - sqrt(p (1 - p) / n)`` (one binomial standard error) is selected, with its best
+    frame and hyperparameters (ties: the first in ``cv_results_`` order). A richer
+    representation must beat a simpler one by more than the inner-CV noise.
 
     **Honest selection.** Only ``X``, ``y`` and the frame metadata named above enter the
     search; the cache shares Gram entries between views of one dataset but never changes a
@@ -464,15 +696,22 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
             )
         return grids
 
-    def _inner_cv(self, y):
+    def _inner_cv(self, y, groups=None):
+        """The inner splitter and the groups to split by (None: plain stratified folds)."""
         if not isinstance(self.cv, numbers.Integral):
-            return self.cv
+            return self.cv, None
         _, counts = np.unique(y, return_counts=True)
-        return StratifiedKFold(
-            n_splits=int(min(self.cv, counts.min())),
-            shuffle=True,
-            random_state=self.random_state,
-        )
+        n_splits = int(min(self.cv, counts.min()))
+        if groups is not None:
+            # each class needs a group per fold, or a fold would miss the class
+            distinct = min(np.unique(groups[y == c]).size for c in np.unique(y))
+            if distinct >= n_splits:
+                splitter = StratifiedGroupKFold(
+                    n_splits=n_splits, shuffle=True, random_state=self.random_state
+                )
+                return splitter, groups
+        splitter = StratifiedKFold(n_splits=n_splits, shuffle=True, random_state=self.random_state)
+        return splitter, None
 
     # ------------------------------------------------------------------ API
     @_fit_context(prefer_skip_nested_validation=True)
@@ -505,32 +744,41 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         _, counts = np.unique(y, return_counts=True)
         if isinstance(self.cv, numbers.Integral) and counts.min() < 2:
             return self._fit_without_search(X, y, grids[0], counts.min())
-        common = dict(
-            scoring=self.scoring,
-            cv=self._inner_cv(y),
-            n_jobs=self.n_jobs,
-            refit=True,
-            error_score="raise",
-        )
-        inner = common["cv"]
-        n_splits = inner.get_n_splits() if hasattr(inner, "get_n_splits") else 3
+        groups = _duplicate_groups(X) if isinstance(self.cv, numbers.Integral) else None
+        inner, groups = self._inner_cv(y, groups)
+        inner = check_cv(inner, y, classifier=True)
+        n_splits = inner.get_n_splits(X, y, groups)
         # HalvingGridSearchCV starts from 2 * n_splits * n_classes sets and needs at least
         # two rounds (factor 3) to save anything; below that the exhaustive grid is used
         too_small = len(X) < 3 * 2 * n_splits * counts.size
-        if self.search == "grid" or too_small:
-            search = GridSearchCV(_Candidate(), grids, **common)
+        if (self.search == "grid" or too_small) and self.scoring is None:
+            self.search_ = None
+            folds = list(inner.split(X, y, groups))
+            params, scores, fit_times, score_times = self._lean_search(X, y, grids, folds)
+            self.cv_results_ = _results_table(params, scores, fit_times, score_times)
+            means = self.cv_results_["mean_test_score"]
+            best_index = _select(params, means, len(y))
+            best, best_score = params[best_index], float(means[best_index])
+            best_model = _Candidate(**best).fit(X, y).model_
         else:
-            # imported here: the experimental flag must not run at `import skcontact`
-            from sklearn.experimental import enable_halving_search_cv  # noqa: F401
-            from sklearn.model_selection import HalvingGridSearchCV
-
-            search = HalvingGridSearchCV(
-                _Candidate(), grids, factor=3, random_state=self.random_state, **common
+            common = dict(
+                scoring=self.scoring, cv=inner, n_jobs=self.n_jobs, refit=True, error_score="raise"
             )
-        search.fit(X, y)
-        self.search_ = search
-        self.cv_results_ = search.cv_results_
-        best = search.best_params_
+            if self.search == "grid" or too_small:
+                search = GridSearchCV(_Candidate(), grids, **common)
+            else:
+                # imported here: the experimental flag must not run at `import skcontact`
+                from sklearn.experimental import enable_halving_search_cv  # noqa: F401
+                from sklearn.model_selection import HalvingGridSearchCV
+
+                search = HalvingGridSearchCV(
+                    _Candidate(), grids, factor=3, random_state=self.random_state, **common
+                )
+            search.fit(X, y, groups=groups)
+            self.search_ = search
+            self.cv_results_ = search.cv_results_
+            best, best_score = search.best_params_, search.best_score_
+            best_model = search.best_estimator_.model_
         keep = default_param_grid(best["representation"], 1.0, X.n_features)
         if self.param_grid and best["representation"] in self.param_grid:
             keep = self.param_grid[best["representation"]]
@@ -539,10 +787,49 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
             "representation": best["representation"],
             **{k: best[k] for k in ("sigma_p", "sigma_n", "gamma", "C") if k in keep},
         }
-        self.best_score_ = search.best_score_
-        self.best_estimator_ = search.best_estimator_.model_
+        self.best_score_ = best_score
+        self.best_estimator_ = best_model
         self.classes_ = self.best_estimator_.classes_
         return self
+
+    def _lean_search(self, X, y, grids, folds):
+        """Every candidate's inner-CV scores, each frame aligned once, each Gram computed once.
+
+        The candidates and their order are ``GridSearchCV``'s over :class:`_Candidate`
+        (``ParameterGrid(grids)``), and so are the scores: the frame aligners learn nothing
+        from the sets they are fitted on (they read each set's own metadata), so aligning
+        all of ``X`` once and slicing gives every fold the sets ``GridSearchCV`` would give
+        it; the set kernels are exact per pair (their Gram on ``X``, sliced, is the fold's)
+        and the moments kernel, standardised on the training sets, is recomputed per fold.
+        """
+        params = list(ParameterGrid(grids))
+        shape = (len(params), len(folds))
+        scores, fit_times, score_times = np.empty(shape), np.empty(shape), np.empty(shape)
+        groups = {}
+        for i, p in enumerate(params):
+            f = next(j for j, fr in enumerate(self.frames_) if fr is p["frame"] or fr == p["frame"])
+            groups.setdefault((f, p["representation"]), []).append(i)
+        n_summary = len(ContactSummaryFeatures().fit(X[:1]).get_feature_names_out())
+        aligned = {}
+        for (f, rep), idx in groups.items():
+            if f not in aligned:
+                aligner = _frame_aligner(self.frames_[f])
+                aligned[f] = X if aligner is None else aligner.fit(X).transform(X)
+            Xf, cands = aligned[f], [params[i] for i in idx]
+            if rep == "bhattacharyya_moments":
+                result = _product_scores(Xf, y, cands, folds, n_jobs=self.n_jobs)
+            else:
+                model, to_keys = _lean_pipeline(rep, n_summary)
+                lean = _shared_first_step_scores(
+                    model, Xf, y, [to_keys(p) for p in cands], folds, n_jobs=self.n_jobs
+                )
+                if lean is None:
+                    # a first-step setting failed: GridSearchCV reports (raises) it as usual
+                    lean = _grid_search_scores(X, y, cands, folds)
+                result = lean.scores, lean.fit_times, lean.score_times
+            for out, arr in zip((scores, fit_times, score_times), result):
+                out[idx] = arr
+        return params, scores, fit_times, score_times
 
     def _fit_without_search(self, X, y, grid, smallest):
         # A class with a single training set cannot be on both sides of an inner split

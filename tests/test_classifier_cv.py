@@ -178,7 +178,7 @@ def test_default_grid_is_scaled_to_the_contact_spread():
     X10 = [x * np.r_[10.0, 10.0, 10.0, 1, 1, 1] for x in X]
     assert contact_spread(X10) == pytest.approx(10 * s)
     g = default_param_grid("bhattacharyya", s, 6)
-    assert g["sigma_p"] == [0.5 * s, 1.5 * s, 4.0 * s]
+    assert g["sigma_p"] == [1.0 * s, 2.5 * s, 6.0 * s]
     assert default_param_grid("bhattacharyya", s, 3)["sigma_n"] == [0.1]
     assert set(default_param_grid("summary", s, 6)) == {"gamma", "C"}
 
@@ -189,11 +189,12 @@ def test_halving_search():
         representations=REPS, param_grid=SMALL, search="halving", random_state=0
     ).fit(X, y)
     assert clf.search_.n_iterations_ >= 2
-    # too few sets for two rounds: the exhaustive grid
+    # too few sets for two rounds: the exhaustive (lean) search over every candidate
     small = ContactClassifierCV(
         representations=REPS, param_grid=SMALL, search="halving", random_state=0
     ).fit(X[:30], y[:30])
-    assert type(small.search_).__name__ == "GridSearchCV"
+    assert small.search_ is None
+    assert len(small.cv_results_["params"]) == 4 + 1 + 1
     assert clf.best_params_["representation"] in ("bhattacharyya_count", "summary")
 
 
@@ -275,3 +276,90 @@ def test_contact_input_formats_and_width_mismatch():
     np.testing.assert_allclose(clf.decision_function(cs[np.arange(40)]), expected, atol=1e-12)
     with pytest.raises(ValueError):
         clf.predict([x[:, :3] for x in X])
+
+
+def test_lean_search_scores_equal_a_plain_grid_search():
+    # the exhaustive path aligns each frame once and computes each Gram once; its scores must
+    # be bitwise those of GridSearchCV over the candidate pipelines on the same folds
+    from skcontact.classifier import _Candidate
+
+    rng = np.random.default_rng(11)
+    sets, y = _count_problem(30, 11)
+    meta = {"origin": rng.normal(size=(30, 3)), "axis": np.tile([0.0, 0.0, -1.0], (30, 1))}
+    X = ContactSets.from_list(sets, metadata=meta)
+    grid = {
+        "bhattacharyya": {"sigma_p": [0.01, 0.03], "sigma_n": [0.1, 1.0], "C": [10.0]},
+        "bhattacharyya_moments": {
+            "sigma_p": [0.02],
+            "sigma_n": [0.3],
+            "gamma": [0.3, 3.0],
+            "C": [1.0, 100.0],
+        },
+        "bhattacharyya_count": {"sigma_p": [0.02], "sigma_n": [0.3], "gamma": [8.0], "C": [10.0]},
+        "summary": {"gamma": [0.3, 3.0], "C": [1.0]},
+    }
+    clf = ContactClassifierCV(param_grid=grid, random_state=0).fit(X, y)
+    assert clf.search_ is None and clf.frames_ == ["given", "axis"]
+    folds = list(StratifiedKFold(3, shuffle=True, random_state=0).split(X, y))
+    gs = GridSearchCV(_Candidate(), clf._grids(X, clf.frames_), cv=folds).fit(X, y)
+    assert clf.cv_results_["params"] == gs.cv_results_["params"]
+    for key in ("split0_test_score", "split1_test_score", "split2_test_score"):
+        np.testing.assert_array_equal(clf.cv_results_[key], gs.cv_results_[key])
+    for key in ("mean_test_score", "std_test_score", "rank_test_score"):
+        np.testing.assert_array_equal(clf.cv_results_[key], gs.cv_results_[key])
+    assert list(clf.cv_results_["param_representation"]) == list(
+        gs.cv_results_["param_representation"]
+    )
+    assert set(gs.cv_results_) <= set(clf.cv_results_)
+
+
+def test_selection_prefers_the_simplest_representation_within_one_standard_error():
+    from skcontact.classifier import _select
+
+    params = [
+        {"frame": "given", "representation": "bhattacharyya", "C": 10.0},
+        {"frame": "given", "representation": "bhattacharyya", "C": 1000.0},
+        {"frame": "given", "representation": "summary", "C": 10.0},
+    ]
+    # best 0.9 on 100 sets: standard error 0.03; bhattacharyya's best (0.88) is within it
+    assert _select(params, np.array([0.85, 0.88, 0.9]), 100) == 1
+    # 0.86 is not: the best candidate wins
+    assert _select(params, np.array([0.85, 0.86, 0.9]), 100) == 2
+    # NaN scores (failed fits) never win
+    assert _select(params, np.array([np.nan, 0.5, 0.4]), 100) == 1
+
+
+def test_copies_of_a_set_stay_on_one_side_of_every_inner_split():
+    # training sets drawn with replacement repeat sets; an inner split with a copy on both
+    # sides would reward memorisation
+    from sklearn.model_selection import StratifiedGroupKFold
+
+    from skcontact.classifier import _Candidate, _duplicate_groups
+
+    sets, y = _count_problem(24, 12)
+    base = ContactSets.from_list(sets, metadata={"m": np.arange(24.0)[:, None]})
+    assert _duplicate_groups(base) is None
+    idx = np.random.default_rng(0).choice(24, size=36, replace=True)
+    X = base[idx]
+    groups = _duplicate_groups(X)
+    np.testing.assert_array_equal(groups[:, None] == groups[None, :], idx[:, None] == idx[None, :])
+    # same contacts but different metadata: different sets
+    twins = ContactSets.from_list([sets[0], sets[0]], metadata={"m": [[0.0], [1.0]]})
+    assert _duplicate_groups(twins) is None
+    grid = {"bhattacharyya": {"sigma_p": [0.005, 0.05], "sigma_n": [0.3], "C": [10.0]}}
+    clf = ContactClassifierCV(["bhattacharyya"], param_grid=grid, random_state=0).fit(X, y[idx])
+    splitter = StratifiedGroupKFold(3, shuffle=True, random_state=0)
+    folds = list(splitter.split(np.zeros(36), y[idx], groups))
+    for tr, te in folds:
+        assert not set(idx[tr]) & set(idx[te])
+    gs = GridSearchCV(_Candidate(), clf._grids(X, clf.frames_), cv=folds).fit(X, y[idx])
+    for key in ("split0_test_score", "split1_test_score", "split2_test_score"):
+        np.testing.assert_array_equal(clf.cv_results_[key], gs.cv_results_[key])
+
+
+def test_a_failing_grid_setting_is_reported_naming_the_parameter():
+    # the shared first step cannot be computed; the plain search raises the kernel's error
+    X, y = _count_problem(30, 13)
+    grid = {"bhattacharyya": {"sigma_p": [-0.01], "sigma_n": [0.3], "C": [10.0]}}
+    with pytest.raises(ValueError, match="sigma_p"):
+        ContactClassifierCV(["bhattacharyya"], param_grid=grid, random_state=0).fit(X, y)
