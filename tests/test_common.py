@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 from sklearn.base import BaseEstimator, clone
+from sklearn.pipeline import make_pipeline
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from skcontact import (
@@ -50,6 +51,7 @@ from skcontact.kernels import (
     ScaledKernel,
     SumKernel,
 )
+from skcontact.model_selection import ContactGridSearchCV
 
 PUBLIC_MODULES = (
     "skcontact",
@@ -161,6 +163,15 @@ CONTACT_CASES = {
             param_grid={"bhattacharyya": {"sigma_p": [0.02], "sigma_n": [0.3], "C": [1.0]}},
             cv=2,
             random_state=0,
+        ),
+        supervised=True,
+        output="proba",
+    ),
+    "ContactGridSearchCV": _Case(
+        lambda: ContactGridSearchCV(
+            make_pipeline(BhattacharyyaKernel(sigma_n=0.3), KernelLogisticRegression()),
+            {"bhattacharyyakernel__sigma_p": [0.01, 0.03]},
+            cv=2,
         ),
         supervised=True,
         output="proba",

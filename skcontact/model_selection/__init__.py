@@ -5,10 +5,13 @@ an outer K-fold cross-validation; for each outer fold and each training-set size
 25 training sets *with replacement* from the fold's training pool, select the kernel's
 hyperparameters by an inner five-fold grid search on each drawn set, and score the refitted
 classifier on the fold's test samples. :func:`contact_learning_curve` implements this
-protocol for any scikit-learn classifier or pipeline.
+protocol for any scikit-learn classifier or pipeline. :class:`ContactGridSearchCV` is a
+``GridSearchCV`` that computes each kernel setting's Gram matrix once and fits the
+classifiers on threads.
 """
 
+from ._grid import ContactGridSearchCV
 from ._learning_curve import contact_learning_curve
 from ._result import LearningCurveResult
 
-__all__ = ["LearningCurveResult", "contact_learning_curve"]
+__all__ = ["ContactGridSearchCV", "LearningCurveResult", "contact_learning_curve"]

@@ -8,6 +8,7 @@ selection as ``GridSearchCV`` without recomputing that step per fold and candida
 
 import time
 import warnings
+from traceback import format_exc
 
 import joblib
 import numpy as np
@@ -75,24 +76,34 @@ class _FoldScores:
     Attributes
     ----------
     scores, fit_times, score_times : ndarray of shape (n_candidates, n_folds)
-        The test score (NaN where the fit failed), and the seconds spent fitting and scoring
-        the later steps; the first-step output of a setting is computed once and its time is
-        shared equally among that setting's fits.
+        The test score (the error score where the fit failed), and the seconds spent fitting
+        and scoring the later steps; the first-step output of a setting is computed once and
+        its time is shared equally among that setting's fits.
+    fit_errors : list of list of (str or None)
+        Per candidate and fold, the formatted traceback of a failed fit, else None.
     """
 
-    def __init__(self, scores, fit_times, score_times):
+    def __init__(self, scores, fit_times, score_times, fit_errors=None):
         self.scores = scores
         self.fit_times = fit_times
         self.score_times = score_times
+        if fit_errors is None:
+            fit_errors = [[None] * scores.shape[1] for _ in range(scores.shape[0])]
+        self.fit_errors = fit_errors
 
 
-def _shared_first_step_scores(estimator, X, y, candidates, folds, *, n_jobs=None):
+def _shared_first_step_scores(estimator, X, y, candidates, folds, *, n_jobs=None, error_score=None):
     """Inner cross-validation scores of every candidate with a shared first step.
 
     ``folds`` is a list of ``(train, test)`` index arrays into ``X``. Returns a
     :class:`_FoldScores`, or ``None`` when the shortcut does not apply (see
     :func:`_shared_first_step_search`) or a first-step setting fails (then ``GridSearchCV``
     handles it). ``n_jobs`` runs the (candidate, fold) fits on that many threads.
+
+    ``error_score`` says what a failing fit or score of the later steps gives: ``None`` (the
+    learning curve's rule) a NaN score and a ``FitFailedWarning`` per failure; ``"raise"``
+    re-raises; a number is ``GridSearchCV``'s rule: that score, the fit's traceback in
+    ``fit_errors`` for the caller to report, and a ``UserWarning`` for a failed score.
     """
     settings = _first_step_settings(estimator, candidates)
     if settings is None:
@@ -100,7 +111,7 @@ def _shared_first_step_scores(estimator, X, y, candidates, folds, *, n_jobs=None
     steps, step_keys = settings
     estimator, feature_kernel = _take_feature_kernel(estimator, steps, candidates)
     return _score_candidates(
-        estimator, X, y, candidates, steps, step_keys, folds, feature_kernel, n_jobs
+        estimator, X, y, candidates, steps, step_keys, folds, feature_kernel, n_jobs, error_score
     )
 
 
@@ -151,7 +162,9 @@ def _take_feature_kernel(estimator, steps, candidates):
     return estimator, feature_kernel
 
 
-def _score_candidates(estimator, X, y, candidates, steps, step_keys, folds, feature_kernel, n_jobs):
+def _score_candidates(
+    estimator, X, y, candidates, steps, step_keys, folds, feature_kernel, n_jobs, error_score=None
+):
     """Inner cross-validation scores of every candidate (a :class:`_FoldScores`) or None.
 
     None when computing a first-step output fails (then ``GridSearchCV`` handles it).
@@ -189,23 +202,36 @@ def _score_candidates(estimator, X, y, candidates, steps, step_keys, folds, feat
             Z_tr, Z_te = _safe_indexing(Z, tr), _safe_indexing(Z, te)
         try:
             model.fit(Z_tr, y[tr])
-            fitted = time.perf_counter()
+        except Exception as exc:
+            if error_score == "raise":
+                raise
+            if error_score is None:
+                _warn_failed(cand, exc)
+            score = np.nan if error_score is None else error_score
+            return c, f, score, time.perf_counter() - start + share, 0.0, format_exc()
+        fitted = time.perf_counter()
+        try:
             if plain_accuracy:
                 # What ClassifierMixin.score (accuracy_score) returns, without its checks.
                 score = float(np.average(model.predict(Z_te) == y[te]))
             else:
                 score = model.score(Z_te, y[te])
-        except Exception as exc:  # GridSearchCV's error_score=np.nan behaviour
-            warnings.warn(
-                f"Fitting candidate {cand} failed on an inner fold ({exc!r}); its score "
-                "is set to NaN.",
-                FitFailedWarning,
-                stacklevel=2,
-            )
-            fitted = time.perf_counter()
-            score = np.nan
+        except Exception as exc:
+            if error_score == "raise":
+                raise
+            if error_score is None:
+                _warn_failed(cand, exc)
+                score = np.nan
+            else:  # GridSearchCV's (_score's) warning for a failed score
+                warnings.warn(
+                    "Scoring failed. The score on this train-test partition for these "
+                    f"parameters will be set to {error_score}. Details: \n{format_exc()}",
+                    UserWarning,
+                    stacklevel=2,
+                )
+                score = error_score
         done = time.perf_counter()
-        return c, f, score, fitted - start + share, done - fitted
+        return c, f, score, fitted - start + share, done - fitted, None
 
     if n_jobs is None or n_jobs == 1 or len(tasks) < 2:
         results = map(run, tasks)
@@ -213,9 +239,20 @@ def _score_candidates(estimator, X, y, candidates, steps, step_keys, folds, feat
         results = joblib.Parallel(n_jobs=n_jobs, backend="threading")(
             joblib.delayed(run)(task) for task in tasks
         )
-    for c, f, score, fit_time, score_time in results:
+    fit_errors = [[None] * len(folds) for _ in candidates]
+    for c, f, score, fit_time, score_time, error in results:
         scores[c, f], fit_times[c, f], score_times[c, f] = score, fit_time, score_time
-    return _FoldScores(scores, fit_times, score_times)
+        fit_errors[c][f] = error
+    return _FoldScores(scores, fit_times, score_times, fit_errors)
+
+
+def _warn_failed(cand, exc):
+    """The learning curve's warning for a failed inner fit: its score becomes NaN."""
+    warnings.warn(
+        f"Fitting candidate {cand} failed on an inner fold ({exc!r}); its score is set to NaN.",
+        FitFailedWarning,
+        stacklevel=3,
+    )
 
 
 def _first_step_outputs(X, steps, step_keys, feature_kernel):
