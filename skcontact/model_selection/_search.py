@@ -178,7 +178,7 @@ def _score_candidates(
     else:
         rest, strip = Pipeline(estimator.steps[1:]), 0
     plain_accuracy = _scores_by_accuracy(rest)
-    outputs = _first_step_outputs(X, steps, step_keys, feature_kernel, n_jobs)
+    outputs = _first_step_outputs(X, steps, step_keys, feature_kernel)
     if outputs is None:
         return None
     shape = (len(candidates), len(folds))
@@ -255,14 +255,10 @@ def _warn_failed(cand, exc):
     )
 
 
-def _first_step_outputs(X, steps, step_keys, feature_kernel, n_jobs=None):
-    """``{key: (output on all of X, seconds)}`` per first-step setting, or None if one fails.
-
-    ``n_jobs`` computes the settings on that many threads (the compiled kernels release the
-    GIL; the Gram cache is thread-safe).
-    """
-
-    def compute(key):
+def _first_step_outputs(X, steps, step_keys, feature_kernel):
+    """``{key: (output on all of X, seconds)}`` per first-step setting, or None if one fails."""
+    outputs = {}
+    for key in dict.fromkeys(step_keys):
         step, kind = steps[key]
         start = time.perf_counter()
         try:
@@ -274,19 +270,6 @@ def _first_step_outputs(X, steps, step_keys, feature_kernel, n_jobs=None):
                 Z = step.fit(X).transform(X)
         except Exception:
             # Let GridSearchCV handle (score, warn about or raise) a failing setting.
-            return key, None
-        return key, (Z, time.perf_counter() - start)
-
-    keys = list(dict.fromkeys(step_keys))
-    if n_jobs is None or n_jobs == 1 or len(keys) < 2:
-        results = map(compute, keys)  # lazy: stops at the first failing setting
-    else:
-        results = joblib.Parallel(n_jobs=n_jobs, backend="threading")(
-            joblib.delayed(compute)(key) for key in keys
-        )
-    outputs = {}
-    for key, output in results:
-        if output is None:
             return None
-        outputs[key] = output
+        outputs[key] = (Z, time.perf_counter() - start)
     return outputs
