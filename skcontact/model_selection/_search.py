@@ -16,6 +16,7 @@ from sklearn.base import ClassifierMixin, clone
 from sklearn.exceptions import FitFailedWarning
 from sklearn.pipeline import Pipeline
 from sklearn.utils import _safe_indexing
+from threadpoolctl import threadpool_limits
 
 from .._estimator import get_contact_tags
 
@@ -236,9 +237,13 @@ def _score_candidates(
     if n_jobs is None or n_jobs == 1 or len(tasks) < 2:
         results = map(run, tasks)
     else:
-        results = joblib.Parallel(n_jobs=n_jobs, backend="threading")(
-            joblib.delayed(run)(task) for task in tasks
-        )
+        # One BLAS thread per fit while the fits run on threads, as loky gives its workers:
+        # a multithreaded BLAS under each of them oversubscribes the cores. Entered and left
+        # once, from this thread, so the limits restore in order.
+        with threadpool_limits(limits=1, user_api="blas"):
+            results = joblib.Parallel(n_jobs=n_jobs, backend="threading")(
+                joblib.delayed(run)(task) for task in tasks
+            )
     fit_errors = [[None] * len(folds) for _ in candidates]
     for c, f, score, fit_time, score_time, error in results:
         scores[c, f], fit_times[c, f], score_times[c, f] = score, fit_time, score_time
