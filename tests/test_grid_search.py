@@ -27,6 +27,29 @@ TIME_KEYS = {"mean_fit_time", "std_fit_time", "mean_score_time", "std_score_time
 WORDS = np.random.default_rng(5).normal(scale=[0.02] * 3 + [0.6] * 3, size=(8, 6))
 
 
+@pytest.fixture(autouse=True)
+def _threads_at_any_size(monkeypatch):
+    # The tiny test problems would otherwise be fitted serially (see the next test).
+    monkeypatch.setattr(_search, "_THREADED_FIT_MIN_SAMPLES", 0)
+
+
+def test_small_folds_are_fitted_serially_even_with_n_jobs(monkeypatch):
+    monkeypatch.setattr(_search, "_THREADED_FIT_MIN_SAMPLES", 1000)
+
+    def no_threads(*args, **kwargs):
+        raise AssertionError("small folds must not be dispatched to threads")
+
+    monkeypatch.setattr(_search.joblib, "Parallel", no_threads)
+    X, y = _problem()
+    pipe = make_pipeline(BhattacharyyaKernel(), KernelLogisticRegression())
+    grid = _iso("bhattacharyyakernel")
+    ours = ContactGridSearchCV(pipe, grid, cv=3, n_jobs=2).fit(X, y)
+    reference = GridSearchCV(pipe, grid, cv=3).fit(X, y)
+    np.testing.assert_array_equal(
+        ours.cv_results_["mean_test_score"], reference.cv_results_["mean_test_score"]
+    )
+
+
 def _problem(n=48, seed=0):
     rng = np.random.default_rng(seed)
     y = np.arange(n) % 2

@@ -20,6 +20,12 @@ from threadpoolctl import threadpool_limits
 
 from .._estimator import get_contact_tags
 
+#: Fits on training folds smaller than this run serially even with ``n_jobs``: such a fit is
+#: mostly Python work (parameter checks, label encoding, slicing) that holds the GIL, and
+#: measured on 2 cores two threads were up to 1.3x slower than one. Larger fits spend most of
+#: their time in the compiled Newton solver, which releases the GIL.
+_THREADED_FIT_MIN_SAMPLES = 200
+
 
 def _first_step_kind(step):
     """``"pairwise"``, ``"rowwise"`` or ``None``: how a pipeline's first step can be shared.
@@ -234,7 +240,9 @@ def _score_candidates(
         done = time.perf_counter()
         return c, f, score, fitted - start + share, done - fitted, None
 
-    if n_jobs is None or n_jobs == 1 or len(tasks) < 2:
+    smallest_fold = min((len(tr) for tr, _ in folds), default=0)
+    serial = n_jobs is None or n_jobs == 1 or len(tasks) < 2
+    if serial or smallest_fold < _THREADED_FIT_MIN_SAMPLES:
         results = map(run, tasks)
     else:
         # One BLAS thread per fit while the fits run on threads, as loky gives its workers:
