@@ -171,7 +171,10 @@ def test_segment_distance_against_dense_sampling(kind, raw, p, q):
     d, s = segment_distance(kind, *params, p, q)
     samples = p + np.linspace(0, 1, 1001)[:, None] * (q - p)
     dense = np.array([sdf(kind, *params, *x) for x in samples])
-    assert d <= dense.min() + 1e-9
+    # Golden section brackets the minimiser to 0.618**34 < 8e-8 of the segment, and a signed
+    # distance is 1-Lipschitz, so d exceeds the true minimum by at most that times |q - p|
+    # (reached at a kink, e.g. a segment through a sphere's centre).
+    assert d <= dense.min() + 4e-8 * np.linalg.norm(q - p) + 1e-12
     assert d == pytest.approx(sdf(kind, *params, *(p + s * (q - p))), abs=1e-12)
     # sampling error of a 1001-point grid on a convex function is below the grid step
     assert d >= dense.min() - np.linalg.norm(q - p) / 1000
