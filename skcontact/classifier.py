@@ -7,7 +7,6 @@ import time
 import warnings
 from typing import ClassVar
 
-import joblib
 import numpy as np
 from scipy.stats import rankdata
 from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context, clone
@@ -35,7 +34,7 @@ from .kernels import (
     ProductKernel,
 )
 from .linear_model import KernelLogisticRegression
-from .model_selection._search import _shared_first_step_scores
+from .model_selection._search import _run_fit_tasks, _shared_first_step_scores
 
 __all__ = ["ContactClassifierCV", "contact_spread", "default_param_grid"]
 
@@ -253,13 +252,7 @@ def _product_scores(X, y, candidates, folds, n_jobs=None):
         share = (time.perf_counter() - start) / n_fits
         for gamma, idx in by_gamma.items():
             tasks += [(B, gamma, idx, f, share) for f in range(len(folds))]
-    if n_jobs is None or n_jobs == 1 or len(tasks) < 2:
-        results = map(run, tasks)
-    else:
-        results = joblib.Parallel(n_jobs=n_jobs, backend="threading")(
-            joblib.delayed(run)(task) for task in tasks
-        )
-    for out in results:
+    for out in _run_fit_tasks(run, tasks, n_jobs, folds):
         for c, f, score, fit_time, score_time in out:
             scores[c, f], fit_times[c, f], score_times[c, f] = score, fit_time, score_time
     return scores, fit_times, score_times

@@ -240,23 +240,30 @@ def _score_candidates(
         done = time.perf_counter()
         return c, f, score, fitted - start + share, done - fitted, None
 
-    smallest_fold = min((len(tr) for tr, _ in folds), default=0)
-    serial = n_jobs is None or n_jobs == 1 or len(tasks) < 2
-    if serial or smallest_fold < _THREADED_FIT_MIN_SAMPLES:
-        results = map(run, tasks)
-    else:
-        # One BLAS thread per fit while the fits run on threads, as loky gives its workers:
-        # a multithreaded BLAS under each of them oversubscribes the cores. Entered and left
-        # once, from this thread, so the limits restore in order.
-        with threadpool_limits(limits=1, user_api="blas"):
-            results = joblib.Parallel(n_jobs=n_jobs, backend="threading")(
-                joblib.delayed(run)(task) for task in tasks
-            )
+    results = _run_fit_tasks(run, tasks, n_jobs, folds)
     fit_errors = [[None] * len(folds) for _ in candidates]
     for c, f, score, fit_time, score_time, error in results:
         scores[c, f], fit_times[c, f], score_times[c, f] = score, fit_time, score_time
         fit_errors[c][f] = error
     return _FoldScores(scores, fit_times, score_times, fit_errors)
+
+
+def _run_fit_tasks(run, tasks, n_jobs, folds):
+    """``[run(task) for task in tasks]``, on ``n_jobs`` threads where that pays.
+
+    Serial without ``n_jobs``, and when the smallest training fold is under
+    :data:`_THREADED_FIT_MIN_SAMPLES`. On threads, BLAS is limited to one thread per fit (as
+    loky gives its workers): a multithreaded BLAS under each thread oversubscribes the
+    cores. The limit is entered and left once, from this thread, so it restores in order.
+    """
+    smallest_fold = min((len(tr) for tr, _ in folds), default=0)
+    serial = n_jobs is None or n_jobs == 1 or len(tasks) < 2
+    if serial or smallest_fold < _THREADED_FIT_MIN_SAMPLES:
+        return [run(task) for task in tasks]
+    with threadpool_limits(limits=1, user_api="blas"):
+        return joblib.Parallel(n_jobs=n_jobs, backend="threading")(
+            joblib.delayed(run)(task) for task in tasks
+        )
 
 
 def _warn_failed(cand, exc):
