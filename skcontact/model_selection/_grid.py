@@ -35,7 +35,9 @@ class ContactGridSearchCV(GridSearchCV):
         Strategy to evaluate the candidates. The shortcut applies to ``None`` and to
         ``"accuracy"`` with a classifier whose ``score`` is plain accuracy.
     n_jobs : int or None, default=None
-        Number of jobs: threads on the shortcut, joblib's active backend otherwise.
+        Number of jobs: threads on the shortcut (for training folds of at least 200 samples;
+        smaller fits are mostly Python work that holds the GIL and run serially), joblib's
+        active backend otherwise.
     refit : bool, str or callable, default=True
         Refit the best candidate on all of ``X``, as for ``GridSearchCV``.
     cv : int, cross-validation generator or iterable, default=None
