@@ -5,6 +5,7 @@ import warnings
 
 import numpy as np
 import pytest
+from _contact_problems import two_class_contact_sets as _problem
 from sklearn.base import clone
 from sklearn.exceptions import FitFailedWarning
 from sklearn.linear_model import LogisticRegression
@@ -13,7 +14,6 @@ from sklearn.model_selection._search import BaseSearchCV
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
-from skcontact import ContactSets
 from skcontact.kernels import (
     BagOfContacts,
     BhattacharyyaKernel,
@@ -48,20 +48,6 @@ def test_small_folds_are_fitted_serially_even_with_n_jobs(monkeypatch):
     np.testing.assert_array_equal(
         ours.cv_results_["mean_test_score"], reference.cv_results_["mean_test_score"]
     )
-
-
-def _problem(n=48, seed=0):
-    rng = np.random.default_rng(seed)
-    y = np.arange(n) % 2
-    sets = []
-    for label in y:
-        k = int(rng.integers(2, 6))
-        centre = np.r_[0.02 * label, 0.0, 0.0]
-        pos = centre + 0.01 * rng.normal(size=(k, 3))
-        nrm = rng.normal(size=(k, 3))
-        nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
-        sets.append(np.hstack([pos, nrm]))
-    return ContactSets.from_list(sets), y
 
 
 def _iso(prefix):

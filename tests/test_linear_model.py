@@ -1,5 +1,6 @@
 """Tests for skcontact.linear_model.KernelLogisticRegression."""
 
+import functools
 import importlib.util
 import pickle
 import warnings
@@ -215,21 +216,17 @@ def test_chord_steps_save_factorisations():
 # ---------------------------------------------------------------------------------------------
 # the compiled solver against the previous Python solver (kept in benchmarks/bench_klr.py)
 # ---------------------------------------------------------------------------------------------
-def _reference_solver():
+@functools.cache
+def _bench_klr():
     path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_klr.py"
     spec = importlib.util.spec_from_file_location("_bench_klr_reference", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return module.reference_newton_binary
-
-
-_REFERENCE = []
+    return module
 
 
 def _reference(*args):
-    if not _REFERENCE:
-        _REFERENCE.append(_reference_solver())
-    return _REFERENCE[0](*args)
+    return _bench_klr().reference_newton_binary(*args)
 
 
 @pytest.mark.parametrize(
@@ -677,12 +674,8 @@ def test_kernel_object_non_finite_rows_raise():
 # warm starts
 # ---------------------------------------------------------------------------------------------
 def _clustered_gram(n, seed):
-    rng = np.random.default_rng(seed)
-    centres = rng.normal(size=(8, 5)) * 2.0
-    X = centres[rng.integers(0, 8, size=n)] + rng.normal(size=(n, 5))
-    score = np.sin(X[:, 0]) + 0.5 * X[:, 1] * X[:, 2] - 0.2 * X[:, 3]
-    y = (score + 0.5 * rng.normal(size=n) > np.median(score)).astype(int)
-    return rbf_kernel(X, gamma=0.1), y
+    """The benchmark's problem: an RBF Gram on clustered data, non-linear labels."""
+    return _bench_klr().make_problem(n, seed)
 
 
 def test_warm_start_along_c_path_equals_cold_with_fewer_iterations():

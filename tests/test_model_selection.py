@@ -7,6 +7,7 @@ from typing import ClassVar
 
 import numpy as np
 import pytest
+from _contact_problems import two_class_contact_sets as _contact_problem
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from sklearn.base import BaseEstimator, ClassifierMixin, TransformerMixin, clone
@@ -559,20 +560,6 @@ def test_groups_reach_the_outer_splitter():
 
 
 # ------------------------------------------------------- shared first step in the inner search
-def _contact_problem(n=48, seed=0):
-    from skcontact import ContactSets
-
-    rng = np.random.default_rng(seed)
-    y = np.arange(n) % 2
-    sets = []
-    for label in y:
-        k = int(rng.integers(2, 6))
-        centre = np.r_[0.02 * label, 0.0, 0.0]
-        pos = centre + 0.01 * rng.normal(size=(k, 3))
-        nrm = rng.normal(size=(k, 3))
-        nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
-        sets.append(np.hstack([pos, nrm]))
-    return ContactSets.from_list(sets), y
 
 
 def _shared_step_estimators():
