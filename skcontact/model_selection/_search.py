@@ -6,6 +6,7 @@ training set and sliced per inner fold, :func:`_shared_first_step_search` return
 selection as ``GridSearchCV`` without recomputing that step per fold and candidate.
 """
 
+import contextlib
 import time
 import warnings
 from traceback import format_exc
@@ -19,6 +20,8 @@ from sklearn.utils import _safe_indexing
 from threadpoolctl import threadpool_limits
 
 from .._estimator import get_contact_tags
+from ..linear_model._blas import _SINGLE_THREAD_BLAS_BELOW, small_problem_blas_limit
+from ._lean_fits import lean_fold_fits
 
 #: Fits on training folds smaller than this run serially even with ``n_jobs``: such a fit is
 #: mostly Python work (parameter checks, label encoding, slicing) that holds the GIL, and
@@ -144,7 +147,7 @@ def _first_step_settings(estimator, candidates):
     step_keys = []  # per candidate, the key of its first-step setting in ``steps``
     for cand in candidates:
         fparams = {k[len(prefix) :]: v for k, v in cand.items() if k.startswith(prefix)}
-        key = joblib.hash(sorted(fparams.items()))
+        key = _setting_key(fparams)
         step_keys.append(key)
         if key not in steps:
             step = clone(first).set_params(**fparams)
@@ -153,6 +156,17 @@ def _first_step_settings(estimator, candidates):
                 return None
             steps[key] = (step, kind)
     return steps, step_keys
+
+
+def _setting_key(params):
+    """A dictionary key for one first-step setting (equal for equal settings)."""
+    # (the type keeps e.g. True and 1, or 1 and 1.0, apart, as joblib.hash does)
+    key = tuple((k, type(v).__qualname__, v) for k, v in sorted(params.items()))
+    try:
+        hash(key)
+    except TypeError:  # e.g. an array value: hash its content
+        return joblib.hash(key)
+    return key
 
 
 def _take_feature_kernel(estimator, steps, candidates):
@@ -198,9 +212,21 @@ def _score_candidates(
         share = seconds / (step_keys.count(key) * len(folds))
         for f, (tr, te) in enumerate(folds):
             tasks.append((c, f, cand, rparams, Z, kind, tr, te, share))
+    lean = None
+    if plain_accuracy:
+        kinds = {task[5] for task in tasks}
+        lean = lean_fold_fits(
+            rest,
+            kinds.pop() if len(kinds) == 1 else None,
+            [{k[strip:]: v for k, v in c.items() if not k.startswith(prefix)} for c in candidates],
+            {c: outputs[key][0] for c, key in enumerate(step_keys)},
+            y,
+        )
 
     def run(task):
         c, f, cand, rparams, Z, kind, tr, te, share = task
+        if lean is not None:
+            return _run_lean(lean, task, error_score)
         model = clone(rest).set_params(**clone(rparams, safe=False))
         start = time.perf_counter()
         if kind == "pairwise":
@@ -226,26 +252,63 @@ def _score_candidates(
         except Exception as exc:
             if error_score == "raise":
                 raise
-            if error_score is None:
-                _warn_failed(cand, exc)
-                score = np.nan
-            else:  # GridSearchCV's (_score's) warning for a failed score
-                warnings.warn(
-                    "Scoring failed. The score on this train-test partition for these "
-                    f"parameters will be set to {error_score}. Details: \n{format_exc()}",
-                    UserWarning,
-                    stacklevel=2,
-                )
-                score = error_score
+            score = _failed_score(cand, exc, error_score)
         done = time.perf_counter()
         return c, f, score, fitted - start + share, done - fitted, None
 
-    results = _run_fit_tasks(run, tasks, n_jobs, folds)
+    with _one_blas_thread_below(folds, _SINGLE_THREAD_BLAS_BELOW):
+        results = _run_fit_tasks(run, tasks, n_jobs, folds)
     fit_errors = [[None] * len(folds) for _ in candidates]
     for c, f, score, fit_time, score_time, error in results:
         scores[c, f], fit_times[c, f], score_times[c, f] = score, fit_time, score_time
         fit_errors[c][f] = error
     return _FoldScores(scores, fit_times, score_times, fit_errors)
+
+
+def _run_lean(lean, task, error_score):
+    """One task of :func:`_score_candidates` on the lean fits (same results, same errors)."""
+    c, f, cand, _, _, _, tr, te, share = task
+    start = time.perf_counter()
+    try:
+        fitted = lean.fit(c, tr)
+    except Exception as exc:
+        if error_score == "raise":
+            raise
+        if error_score is None:
+            _warn_failed(cand, exc)
+        score = np.nan if error_score is None else error_score
+        return c, f, score, time.perf_counter() - start + share, 0.0, format_exc()
+    done_fit = time.perf_counter()
+    try:
+        score = lean.score(fitted, c, tr, te)
+    except Exception as exc:
+        if error_score == "raise":
+            raise
+        score = _failed_score(cand, exc, error_score)
+    return c, f, score, done_fit - start + share, time.perf_counter() - done_fit, None
+
+
+def _failed_score(cand, exc, error_score):
+    """The score of a (candidate, fold) whose scoring raised, with the matching warning."""
+    if error_score is None:
+        _warn_failed(cand, exc)
+        return np.nan
+    # GridSearchCV's (_score's) warning for a failed score
+    warnings.warn(
+        "Scoring failed. The score on this train-test partition for these "
+        f"parameters will be set to {error_score}. Details: \n{format_exc()}",
+        UserWarning,
+        stacklevel=3,
+    )
+    return error_score
+
+
+def _one_blas_thread_below(folds, limit):
+    """One BLAS-thread section around many fits that each enter it (one switch, not many)."""
+    largest = max((len(tr) for tr, _ in folds), default=0)
+    if largest >= limit:
+        return contextlib.nullcontext()
+    return small_problem_blas_limit(0)
 
 
 def _run_fit_tasks(run, tasks, n_jobs, folds):

@@ -1,0 +1,188 @@
+"""The lean inner-fold fits give bitwise the scores of the regular fits, and their errors.
+
+Every comparison is against the regular path of the same search (``_LEAN_FITS`` off), which
+clones and fits the later steps with scikit-learn, and the scaler statistics against
+``StandardScaler`` itself.
+"""
+
+import warnings
+
+import numpy as np
+import pytest
+from _contact_problems import two_class_contact_sets
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+from sklearn.exceptions import FitFailedWarning
+from sklearn.model_selection import ParameterGrid, StratifiedKFold
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
+
+from skcontact import (
+    BagOfContacts,
+    BhattacharyyaKernel,
+    ExpChi2Kernel,
+    KernelLogisticRegression,
+)
+from skcontact.model_selection import _lean_fits, _search
+
+WORDS = np.random.default_rng(5).normal(scale=[0.02] * 3 + [0.6] * 3, size=(8, 6))
+SIGMAS = {"sigma_p": [0.005, 0.02], "sigma_n": [0.1, 0.5]}
+
+
+def _grid(step, extra=None):
+    return {**{f"{step}__{k}": v for k, v in SIGMAS.items()}, **(extra or {})}
+
+
+PIPELINES = {
+    "bhattacharyya": lambda: (
+        make_pipeline(BhattacharyyaKernel(), KernelLogisticRegression()),
+        _grid("bhattacharyyakernel", {"kernellogisticregression__C": [0.1, 10.0]}),
+    ),
+    "expchi2": lambda: (
+        make_pipeline(
+            BagOfContacts(dictionary=WORDS), ExpChi2Kernel(gamma=2.0), KernelLogisticRegression()
+        ),
+        _grid("bagofcontacts"),
+    ),
+    "bof_scaled": lambda: (
+        make_pipeline(
+            BagOfContacts(dictionary=WORDS, bias=True),
+            StandardScaler(),
+            KernelLogisticRegression(kernel="linear"),
+        ),
+        _grid("bagofcontacts", {"kernellogisticregression__C": [0.3, 3.0]}),
+    ),
+    "bof_linear": lambda: (
+        make_pipeline(BagOfContacts(dictionary=WORDS), KernelLogisticRegression(kernel="linear")),
+        _grid("bagofcontacts"),
+    ),
+}
+
+
+def _scores(estimator, X, y, grid, monkeypatch, lean, **kwargs):
+    """The search's scores with or without the lean fits, and whether they were used."""
+    monkeypatch.setattr(_lean_fits, "_LEAN_FITS", lean)
+    used = []
+
+    def spy(*args):
+        fits = _lean_fits.lean_fold_fits(*args)
+        used.append(fits is not None)
+        return fits
+
+    monkeypatch.setattr(_search, "lean_fold_fits", spy)
+    folds = list(StratifiedKFold(3).split(np.zeros((len(y), 1)), y))
+    out = _search._shared_first_step_scores(
+        estimator, X, y, list(ParameterGrid(grid)), folds, **kwargs
+    )
+    return out, used == [True]
+
+
+def _three_classes(n=45, seed=1):
+    X, _ = two_class_contact_sets(n, seed)
+    return X, np.arange(n) % 3
+
+
+@pytest.mark.parametrize("name", sorted(PIPELINES))
+@pytest.mark.parametrize("problem", ["binary", "multiclass"])
+def test_lean_scores_equal_regular_fits(name, problem, monkeypatch):
+    X, y = two_class_contact_sets(42, 3) if problem == "binary" else _three_classes()
+    estimator, grid = PIPELINES[name]()
+    lean, used = _scores(estimator, X, y, grid, monkeypatch, True)
+    regular, used_without = _scores(estimator, X, y, grid, monkeypatch, False)
+    assert used and not used_without
+    np.testing.assert_array_equal(lean.scores, regular.scores)
+    assert np.isfinite(lean.scores).all()
+    assert lean.fit_errors == regular.fit_errors
+
+
+@pytest.mark.parametrize(
+    "rest",
+    [
+        KernelLogisticRegression(class_weight="balanced"),
+        KernelLogisticRegression(warm_start=True),
+        make_pipeline(StandardScaler(with_mean=False), KernelLogisticRegression(kernel="linear")),
+    ],
+    ids=["class_weight", "warm_start", "scaler_without_mean"],
+)
+def test_steps_it_cannot_reproduce_take_the_regular_path(rest):
+    kind = "rowwise" if hasattr(rest, "steps") else "pairwise"
+    y = np.array([0, 1, 0, 1])
+    assert _lean_fits.lean_fold_fits(rest, kind, [{}], {0: np.eye(4)}, y) is None
+
+
+def test_string_labels_and_invalid_parameters_take_the_regular_path():
+    klr = KernelLogisticRegression()
+    Z = {0: np.eye(4)}
+    assert _lean_fits.lean_fold_fits(klr, "pairwise", [{}], Z, np.array(list("abab"))) is None
+    assert _lean_fits.lean_fold_fits(klr, "pairwise", [{"C": -1.0}], Z, np.arange(4) % 2) is None
+
+
+def test_a_fold_with_one_class_fails_like_the_regular_fit(monkeypatch):
+    X, y = two_class_contact_sets(12, 0)
+    y = np.r_[np.zeros(8, int), np.ones(4, int)]
+    # The first fold trains on class 0 only.
+    folds = [(np.arange(6), np.arange(6, 12)), (np.arange(3, 12), np.arange(3))]
+    estimator, grid = PIPELINES["bhattacharyya"]()
+    out = {}
+    for lean in (True, False):
+        monkeypatch.setattr(_lean_fits, "_LEAN_FITS", lean)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            out[lean] = _search._shared_first_step_scores(
+                estimator, X, y, list(ParameterGrid(grid)), folds
+            )
+        failed = sum(issubclass(w.category, FitFailedWarning) for w in caught)
+        assert failed == len(out[lean].scores)  # one per candidate: its first fold
+    np.testing.assert_array_equal(out[True].scores, out[False].scores)
+    assert np.isnan(out[True].scores[:, 0]).all() and np.isfinite(out[True].scores[:, 1]).all()
+    # GridSearchCV's rule: the error score, and the fit's traceback for the caller.
+    numeric = {}
+    for lean in (True, False):
+        monkeypatch.setattr(_lean_fits, "_LEAN_FITS", lean)
+        numeric[lean] = _search._shared_first_step_scores(
+            estimator, X, y, list(ParameterGrid(grid)), folds, error_score=-1.0
+        )
+        assert all("2 classes" in row[0] and row[1] is None for row in numeric[lean].fit_errors)
+    np.testing.assert_array_equal(numeric[True].scores, numeric[False].scores)
+    with pytest.raises(ValueError, match="at least 2 classes"):
+        _search._shared_first_step_scores(
+            estimator, X, y, list(ParameterGrid(grid)), folds, error_score="raise"
+        )
+
+
+def test_overflowing_linear_kernel_raises_the_regular_error():
+    klr = KernelLogisticRegression(kernel="linear")
+    F = np.ones((6, 2))
+    F[:, 0] = [1.0, 2.0, 3.0, 4.0, 0.0, 1e308]  # the last test row's kernel values overflow
+    fits = _lean_fits.lean_fold_fits(klr, "rowwise", [{}], {0: F}, np.arange(6) % 2)
+    train, test = np.arange(4), np.arange(4, 6)
+    fitted = fits.fit(0, train)
+    with pytest.raises(ValueError, match="non-finite value for sample 1"):
+        fits.score(fitted, 0, train, test)
+    regular = KernelLogisticRegression(kernel="linear").fit(F[train], np.arange(4) % 2)
+    with pytest.raises(ValueError, match="non-finite value for sample 1"):
+        regular.predict(F[test])
+    # ... and a training row that overflows fails the fit, as the regular fit does.
+    with pytest.raises(ValueError, match="non-finite value"):
+        fits.fit(0, np.arange(6))
+
+
+finite_columns = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    X=arrays(np.float64, st.tuples(st.integers(1, 30), st.integers(1, 5)), elements=finite_columns),
+    constant=st.booleans(),
+    offset=st.sampled_from([0.0, 1.0, 1e8]),
+)
+def test_scaler_statistics_are_standard_scalers_bit_for_bit(X, constant, offset):
+    X = X + offset
+    if constant:
+        X[:, 0] = X[0, 0]  # a constant column gets scale 1
+    scaler = StandardScaler().fit(X)
+    mean, scale = _lean_fits._standard_scaler_stats(X)
+    np.testing.assert_array_equal(mean, scaler.mean_)
+    np.testing.assert_array_equal(scale, scaler.scale_)
+    np.testing.assert_array_equal((X - mean) / scale, scaler.transform(X))
