@@ -13,7 +13,7 @@ from _contact_problems import two_class_contact_sets
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-from sklearn.exceptions import FitFailedWarning
+from sklearn.exceptions import ConvergenceWarning, FitFailedWarning
 from sklearn.model_selection import ParameterGrid, StratifiedKFold
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
@@ -108,14 +108,17 @@ def test_lean_scores_equal_regular_fits(name, problem, monkeypatch):
 def test_steps_it_cannot_reproduce_take_the_regular_path(rest):
     kind = "rowwise" if hasattr(rest, "steps") else "pairwise"
     y = np.array([0, 1, 0, 1])
-    assert _lean_fits.lean_fold_fits(rest, kind, [{}], {0: np.eye(4)}, y) is None
+    folds = [(np.arange(2), np.arange(2, 4))]
+    assert _lean_fits.lean_fold_fits(rest, kind, [{}], {0: np.eye(4)}, y, folds) is None
 
 
 def test_string_labels_and_invalid_parameters_take_the_regular_path():
     klr = KernelLogisticRegression()
-    Z = {0: np.eye(4)}
-    assert _lean_fits.lean_fold_fits(klr, "pairwise", [{}], Z, np.array(list("abab"))) is None
-    assert _lean_fits.lean_fold_fits(klr, "pairwise", [{"C": -1.0}], Z, np.arange(4) % 2) is None
+    Z, folds = {0: np.eye(4)}, [(np.arange(2), np.arange(2, 4))]
+    labels = np.array(list("abab"))
+    assert _lean_fits.lean_fold_fits(klr, "pairwise", [{}], Z, labels, folds) is None
+    y = np.arange(4) % 2
+    assert _lean_fits.lean_fold_fits(klr, "pairwise", [{"C": -1.0}], Z, y, folds) is None
 
 
 def test_a_fold_with_one_class_fails_like_the_regular_fit(monkeypatch):
@@ -155,17 +158,18 @@ def test_overflowing_linear_kernel_raises_the_regular_error():
     klr = KernelLogisticRegression(kernel="linear")
     F = np.ones((6, 2))
     F[:, 0] = [1.0, 2.0, 3.0, 4.0, 0.0, 1e308]  # the last test row's kernel values overflow
-    fits = _lean_fits.lean_fold_fits(klr, "rowwise", [{}], {0: F}, np.arange(6) % 2)
     train, test = np.arange(4), np.arange(4, 6)
-    fitted = fits.fit(0, train)
+    folds = [(train, test), (np.arange(6), test)]
+    fits = _lean_fits.lean_fold_fits(klr, "rowwise", [{}], {0: F}, np.arange(6) % 2, folds)
+    fitted = fits.fit(0, 0)
     with pytest.raises(ValueError, match="non-finite value for sample 1"):
-        fits.score(fitted, 0, train, test)
+        fits.score(fitted, 0, 0)
     regular = KernelLogisticRegression(kernel="linear").fit(F[train], np.arange(4) % 2)
     with pytest.raises(ValueError, match="non-finite value for sample 1"):
         regular.predict(F[test])
     # ... and a training row that overflows fails the fit, as the regular fit does.
     with pytest.raises(ValueError, match="non-finite value"):
-        fits.fit(0, np.arange(6))
+        fits.fit(0, 1)
 
 
 finite_columns = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False)
@@ -186,3 +190,66 @@ def test_scaler_statistics_are_standard_scalers_bit_for_bit(X, constant, offset)
     np.testing.assert_array_equal(mean, scaler.mean_)
     np.testing.assert_array_equal(scale, scaler.scale_)
     np.testing.assert_array_equal((X - mean) / scale, scaler.transform(X))
+
+
+def _regular_fold_fit(klr, G, y, train, test):
+    model = KernelLogisticRegression(**klr.get_params())
+    model.fit(G[np.ix_(train, train)], y[train])
+    return float(np.average(model.predict(G[np.ix_(test, train)]) == y[test]))
+
+
+def _random_gram(n, seed, *, indefinite=False):
+    rng = np.random.default_rng(seed)
+    A = rng.normal(size=(n, 3))
+    G = np.exp(-0.5 * ((A[:, None] - A[None]) ** 2).sum(-1))
+    if indefinite:
+        G -= 0.8 * np.eye(n)  # negative eigenvalues
+    return G
+
+
+@pytest.mark.parametrize(
+    "klr, indefinite, warning",
+    [
+        (KernelLogisticRegression(C=10.0), False, None),
+        (KernelLogisticRegression(C=10.0), True, UserWarning),  # shifted Gram
+        (KernelLogisticRegression(C=1e4, max_iter=1), False, ConvergenceWarning),
+        (KernelLogisticRegression(C=3.0, fit_intercept=False, tol=1e-3), False, None),
+    ],
+    ids=["plain", "indefinite", "max_iter", "no_intercept"],
+)
+def test_compiled_fold_fits_equal_klr_fits(klr, indefinite, warning):
+    n = 40
+    G = _random_gram(n, 2, indefinite=indefinite)
+    y = (np.arange(n) * 7 % 5 < 2).astype(int)
+    folds = list(StratifiedKFold(4).split(np.zeros((n, 1)), y))
+    fits = _lean_fits.lean_fold_fits(klr, "pairwise", [{}], {0: G}, y, folds)
+    for f, (train, test) in enumerate(folds):
+        with warnings.catch_warnings(record=True) as lean_warnings:
+            warnings.simplefilter("always")
+            fitted = fits.fit(0, f)
+        with warnings.catch_warnings(record=True) as regular_warnings:
+            warnings.simplefilter("always")
+            expected = _regular_fold_fit(klr, G, y, train, test)
+        assert fits.score(fitted, 0, f) == expected
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            model = KernelLogisticRegression(**klr.get_params())
+            model.fit(G[np.ix_(train, train)], y[train])
+        np.testing.assert_array_equal(fitted[1], model.dual_coef_)
+        np.testing.assert_array_equal(fitted[2], model.intercept_)
+        categories = [w.category for w in lean_warnings]
+        assert categories == [w.category for w in regular_warnings]
+        if warning is not None:
+            assert warning in categories
+
+
+def test_an_asymmetric_gram_is_refused_like_fit():
+    G = _random_gram(12, 0)
+    G[0, 1] += 0.5
+    y = np.arange(12) % 2
+    folds = [(np.arange(8), np.arange(8, 12))]
+    fits = _lean_fits.lean_fold_fits(KernelLogisticRegression(), "pairwise", [{}], {0: G}, y, folds)
+    with pytest.raises(ValueError, match="must be symmetric"):
+        fits.fit(0, 0)
+    with pytest.raises(ValueError, match="must be symmetric"):
+        KernelLogisticRegression(kernel="precomputed").fit(G[:8, :8], y[:8])

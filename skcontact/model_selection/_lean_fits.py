@@ -16,12 +16,15 @@ Served ``rest`` steps (anything else returns ``None`` and takes the regular path
   default ``StandardScaler()`` (the bag-of-features baseline).
 """
 
+import threading
+
 import numpy as np
 from sklearn.base import clone
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 
 from ..linear_model import KernelLogisticRegression
+from ..linear_model._newton import _CHORD_START, _STATUS, _newton_folds
 
 #: Switch for tests, which compare the lean scores with the regular fits.
 _LEAN_FITS = True
@@ -50,7 +53,7 @@ def _served_parts(rest, kind):
     return False, None, rest
 
 
-def lean_fold_fits(rest, kind, candidate_params, Z, y):
+def lean_fold_fits(rest, kind, candidate_params, Z, y, folds):
     """Fits and scores equal to ``clone(rest)``'s regular ``fit`` and ``score``, or None.
 
     Parameters
@@ -66,12 +69,14 @@ def lean_fold_fits(rest, kind, candidate_params, Z, y):
         Per candidate index, that candidate's shared output (it is only read).
     y : ndarray
         The labels of the rows of the shared outputs.
+    folds : list of (ndarray, ndarray)
+        The inner folds' ``(train, test)`` row indices.
 
     Returns
     -------
     object or None
-        With ``fitted = fits.fit(c, train)`` (candidate ``c`` fitted on the rows ``train``)
-        and ``fits.score(fitted, c, train, test)`` (its accuracy on ``test``); each raises
+        With ``fitted = fits.fit(c, f)`` (candidate ``c`` fitted on fold ``f``'s training
+        rows) and ``fits.score(fitted, c, f)`` (its accuracy on the fold's test rows); each raises
         what the regular fit or predict would raise. None when the steps or the data are not
         served (or :data:`_LEAN_FITS` is off).
     """
@@ -110,9 +115,10 @@ def lean_fold_fits(rest, kind, candidate_params, Z, y):
     for out in {id(v): v for v in Z.values()}.values():
         if not _plain_finite(out):
             return None
+    folds = _Folds(folds, y)
     if kind == "pairwise":
-        return _PairwiseFits(models, Z, y)
-    return _RowwiseFits(models, Z, y, scaled)
+        return _PairwiseFits(models, Z, folds)
+    return _RowwiseFits(models, Z, folds, scaled)
 
 
 def _plain_finite(Z):
@@ -125,29 +131,39 @@ def _plain_finite(Z):
     )
 
 
-def _fold_labels(y, train, cache):
-    """``(classes, index of each training label)``, as ``fit`` encodes them.
+class _Folds:
+    """The inner folds' index arrays and labels, encoded once as ``fit`` encodes them."""
 
-    Every candidate is fitted on the same folds, so the encoding is kept per fold in
-    ``cache`` (keyed by the identity of the fold's index array, which it holds on to).
-    """
-    hit = cache.get(id(train))
-    if hit is not None and hit[0] is train:
-        classes, y_idx = hit[1]
-    else:
-        classes, y_idx = np.unique(y[train], return_inverse=True)
-        cache[id(train)] = (train, (classes, y_idx))
-    if classes.shape[0] < 2:
-        raise ValueError(
-            "KernelLogisticRegression needs samples of at least 2 classes in the data, but "
-            f"the data contains only one class: {classes[0]!r}."
-        )
-    return classes, y_idx
+    def __init__(self, folds, y):
+        self.train = [np.asarray(tr) for tr, _ in folds]
+        self.test = [np.asarray(te) for _, te in folds]
+        self.y_test = [y[te] for te in self.test]
+        self.labels = [np.unique(y[tr], return_inverse=True) for tr in self.train]
+        self.binary = all(classes.shape[0] == 2 for classes, _ in self.labels)
+        if self.binary:
+            # The compiled fold loop's inputs: padded training rows and labels in {-1, +1}.
+            width = max(tr.size for tr in self.train)
+            self.n_train = np.array([tr.size for tr in self.train], dtype=np.int64)
+            self.train_rows = np.zeros((len(folds), width), dtype=np.int64)
+            self.y_pm = np.zeros((len(folds), width))
+            for f, (tr, (_, y_idx)) in enumerate(zip(self.train, self.labels)):
+                self.train_rows[f, : tr.size] = tr
+                self.y_pm[f, : tr.size] = np.where(y_idx == 1, 1.0, -1.0)
+
+    def classes(self, f):
+        """Fold ``f``'s classes and training label indices (at least two classes)."""
+        classes, y_idx = self.labels[f]
+        if classes.shape[0] < 2:
+            raise ValueError(
+                "KernelLogisticRegression needs samples of at least 2 classes in the data, "
+                f"but the data contains only one class: {classes[0]!r}."
+            )
+        return classes, y_idx
 
 
-def _fit_dual(model, K, y, train, cache):
+def _fit_dual(model, K, folds, f):
     """``KernelLogisticRegression.fit`` on a checked square Gram: (classes, coef, intercept)."""
-    classes, y_idx = _fold_labels(y, train, cache)
+    classes, y_idx = folds.classes(f)
     K = KernelLogisticRegression._symmetric_gram(K)
     n_problems = 1 if classes.shape[0] == 2 else classes.shape[0]
     coef, intercept, _ = model._solve(K, y_idx, np.ones(K.shape[0]), n_problems)
@@ -168,33 +184,83 @@ def _accuracy(classes, coef, intercept, K_test, y_test):
         pred = classes[(scores.ravel() > 0).astype(np.intp)]
     else:
         pred = classes[np.argmax(scores, axis=1)]
-    return float(np.average(pred == y_test))
+    # (the mean of a boolean array, as accuracy_score's np.average computes it)
+    return np.count_nonzero(pred == y_test) / pred.shape[0]
 
 
 class _PairwiseFits:
-    """Fit on ``Z[c][train][:, train]``, score on ``Z[c][test][:, train]``."""
+    """Fit on ``Z[c][train][:, train]``, score on ``Z[c][test][:, train]``.
 
-    def __init__(self, models, Z, y):
-        self.models, self.Z, self.y = models, Z, y
-        self.labels = {}
+    For binary labels, all folds of a candidate are fitted by one compiled call
+    (:func:`~skcontact.linear_model._newton._newton_folds`) the first time one of them is
+    asked for; the rare fold that needs more (a shifted indefinite Gram, an error to raise)
+    is fitted again through ``KernelLogisticRegression``'s own code.
+    """
 
-    def fit(self, c, train):
-        G = self.Z[c]
-        return _fit_dual(self.models[c], G[np.ix_(train, train)], self.y, train, self.labels)
+    def __init__(self, models, Z, folds):
+        self.models, self.Z, self.folds = models, Z, folds
+        self._compiled = {}
+        self._lock = threading.Lock()
 
-    def score(self, fitted, c, train, test):
+    def _block(self, c, f):
+        tr = self.folds.train[f]
+        return self.Z[c][tr[:, None], tr]
+
+    def _all_folds(self, c):
+        with self._lock:
+            out = self._compiled.get(c)
+            if out is None:
+                model = self.models[c]
+                out = _newton_folds(
+                    self.Z[c],
+                    self.folds.train_rows,
+                    self.folds.n_train,
+                    self.folds.y_pm,
+                    float(model.C),
+                    bool(model.fit_intercept),
+                    float(model.tol),
+                    int(model.max_iter),
+                    _CHORD_START,
+                )
+                self._compiled[c] = out
+        return out
+
+    def fit(self, c, f):
+        if not self.folds.binary:
+            return _fit_dual(self.models[c], self._block(c, f), self.folds, f)
+        theta, b, n_iter, status = self._all_folds(c)
+        n = int(self.folds.n_train[f])
+        code = int(status[f])
+        coef = theta[f, :n].reshape(1, n).copy()
+        intercept = b[f : f + 1].copy()
+        if (
+            code < 0
+            or _STATUS[code] == "not_pd"
+            or not (np.isfinite(coef).all() and np.isfinite(intercept).all())
+        ):
+            # Not symmetric, not positive definite or diverged: KLR's code raises or
+            # shifts the Gram matrix (and warns) exactly as the regular fit does.
+            return _fit_dual(self.models[c], self._block(c, f), self.folds, f)
+        model = self.models[c]
+        KernelLogisticRegression._warn_status(
+            _STATUS[code], int(n_iter[f]), int(model.max_iter), float(model.tol)
+        )
+        return self.folds.labels[f][0], coef, intercept
+
+    def score(self, fitted, c, f):
         classes, coef, intercept = fitted
-        return _accuracy(classes, coef, intercept, self.Z[c][np.ix_(test, train)], self.y[test])
+        tr, te = self.folds.train[f], self.folds.test[f]
+        return _accuracy(classes, coef, intercept, self.Z[c][te[:, None], tr], self.folds.y_test[f])
 
 
 class _RowwiseFits:
     """Linear-kernel fits on the (optionally standardised) rows ``Z[c][train]``."""
 
-    def __init__(self, models, Z, y, scaled):
-        self.models, self.Z, self.y, self.scaled = models, Z, y, scaled
-        self.labels = {}
+    def __init__(self, models, Z, folds, scaled):
+        self.models, self.Z, self.folds, self.scaled = models, Z, folds, scaled
 
-    def fit(self, c, train):
+    def fit(self, c, f):
+        train = self.folds.train[f]
         X_train = self.Z[c][train]
         mean = scale = None
         if self.scaled:
@@ -203,13 +269,13 @@ class _RowwiseFits:
         with np.errstate(over="ignore", invalid="ignore"):
             K = X_train @ X_train.T  # the same product (same operands) as linear_kernel
         if not np.isfinite(K).all():
-            _regular_linear_fit(self.models[c], X_train, self.y[train])
-        fitted = _fit_dual(self.models[c], K, self.y, train, self.labels)
+            _regular_linear_fit(self.models[c], X_train, self.folds.labels[f])
+        fitted = _fit_dual(self.models[c], K, self.folds, f)
         return fitted, X_train, mean, scale
 
-    def score(self, fitted, c, train, test):
+    def score(self, fitted, c, f):
         (classes, coef, intercept), X_train, mean, scale = fitted
-        X_test = self.Z[c][test]
+        X_test = self.Z[c][self.folds.test[f]]
         if self.scaled:
             X_test = (X_test - mean) / scale
         with np.errstate(over="ignore", invalid="ignore"):
@@ -220,12 +286,13 @@ class _RowwiseFits:
                 f"kernel='linear' gives a non-finite value for sample {i}: K[{i}, {j}] = "
                 f"{K_test[i, j]}. Rescale the features or change kernel_params."
             )
-        return _accuracy(classes, coef, intercept, K_test, self.y[test])
+        return _accuracy(classes, coef, intercept, K_test, self.folds.y_test[f])
 
 
-def _regular_linear_fit(model, X_train, y_train):
+def _regular_linear_fit(model, X_train, labels):
     """Raise the error the regular fit raises for a non-finite linear Gram matrix."""
-    clone(model).fit(X_train, y_train)
+    classes, y_idx = labels
+    clone(model).fit(X_train, classes[y_idx])
     raise AssertionError("the regular fit accepted a non-finite Gram matrix")  # pragma: no cover
 
 

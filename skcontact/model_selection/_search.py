@@ -221,6 +221,7 @@ def _score_candidates(
             [{k[strip:]: v for k, v in c.items() if not k.startswith(prefix)} for c in candidates],
             {c: outputs[key][0] for c, key in enumerate(step_keys)},
             y,
+            folds,
         )
 
     def run(task):
@@ -267,10 +268,10 @@ def _score_candidates(
 
 def _run_lean(lean, task, error_score):
     """One task of :func:`_score_candidates` on the lean fits (same results, same errors)."""
-    c, f, cand, _, _, _, tr, te, share = task
+    c, f, cand, _, _, _, _, _, share = task
     start = time.perf_counter()
     try:
-        fitted = lean.fit(c, tr)
+        fitted = lean.fit(c, f)
     except Exception as exc:
         if error_score == "raise":
             raise
@@ -280,7 +281,7 @@ def _run_lean(lean, task, error_score):
         return c, f, score, time.perf_counter() - start + share, 0.0, format_exc()
     done_fit = time.perf_counter()
     try:
-        score = lean.score(fitted, c, tr, te)
+        score = lean.score(fitted, c, f)
     except Exception as exc:
         if error_score == "raise":
             raise
