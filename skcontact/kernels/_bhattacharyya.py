@@ -7,10 +7,11 @@ from typing import ClassVar
 
 import numpy as np
 from sklearn.utils._param_validation import Interval
+from sklearn.utils.validation import check_is_fitted
 
 from .._contact_sets import check_contact_sets
 from ._base import COMMON_CONSTRAINTS, SIGMA0_CONSTRAINTS, _SetKernelBase
-from ._engine import gram, prepare_stats
+from ._engine import PARALLEL_MIN_PAIRS, cross_rows, gram, prepare_stats
 from ._gaussian import set_moments
 
 __all__ = ["BhattacharyyaKernel", "bhattacharyya_kernel"]
@@ -204,6 +205,45 @@ class BhattacharyyaKernel(_SetKernelBase):
         prepared = prepare_stats(*stats, diag_add, name=name)
         self._cache_prepared_fit = (stats, params, prepared)
         return prepared
+
+    def _kernel_matrix(self, X, symmetric):
+        # A few new sets against the training sets (online prediction): one compiled call
+        # for their statistics and rows, bitwise the values of the general path below
+        # (which would also run serially and in one block at this size).
+        if not symmetric and len(X) * len(self.X_fit_) < PARALLEL_MIN_PAIRS:
+            dtype = self._output_dtype()
+            if not (self._cache_enabled() and X.source == self.X_fit_.source):
+                K = cross_rows(X.points, X.offsets, self._prepared_fit(), name="X")
+                return K if dtype == np.float64 else K.astype(dtype)
+        return super()._kernel_matrix(X, symmetric)
+
+    def _prepared_fit(self):
+        """The training sets' prepared statistics for the fitted parameters (kept)."""
+        stats = self.fit_statistics_
+        params = self.effective_params_
+        kept = getattr(self, "_cache_prepared_fit", None)
+        if kept is not None and kept[0] is stats and kept[1] == params:
+            return kept[2]
+        return self._prepared(stats, params, np.array(params[2], dtype=np.float64), "X_fit")
+
+    def _transform_validated(self, X):
+        """``transform`` of validated :class:`~skcontact.ContactSets` (online prediction).
+
+        The checks of ``transform`` without its input conversion and scikit-learn's output
+        wrapper (``set_output`` does not apply: the result is always an ndarray, as in the
+        default configuration); same values, bit for bit.
+        """
+        if not hasattr(self, "X_fit_"):
+            check_is_fitted(self, "X_fit_")  # raises NotFittedError
+        n_train = len(self.X_fit_)
+        if len(X) == 0:
+            return np.empty((0, n_train), dtype=self._output_dtype())
+        if X.n_features != self.n_contact_features_:
+            raise ValueError(
+                f"X has contacts with {X.n_features} features, but the kernel was fitted on "
+                f"{self.n_contact_features_}."
+            )
+        return self._kernel_matrix(X, symmetric=X is self.X_fit_)
 
 
 def bhattacharyya_kernel(

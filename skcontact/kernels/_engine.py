@@ -233,11 +233,13 @@ def _functions(d):
 class SetStats:
     """Prepared per-set statistics for one ``D = diag(Sigma0) + reg_covar * I``."""
 
-    __slots__ = ("BIG", "E", "G", "H", "LR", "M", "SP", "d", "floor", "n")
+    __slots__ = ("BIG", "E", "G", "H", "LR", "M", "SP", "d", "diag_add", "floor", "n")
 
-    def __init__(self, H, M, G, LR, E, BIG, n, d, floor):
+    def __init__(self, H, M, G, LR, E, BIG, n, d, floor, diag_add=None):
         self.H, self.M, self.G, self.LR, self.E, self.BIG = H, M, G, LR, E, BIG
         self.n, self.d, self.floor = n, d, floor
+        # The D the statistics were prepared with (for cross_rows of new sets against them).
+        self.diag_add = diag_add
         # Indices of the special (empty or extreme) sets, which take the slow path.
         self.SP = np.flatnonzero((E | BIG) != 0).astype(np.int64)
 
@@ -276,14 +278,152 @@ def prepare_stats(means, covs, counts, diag_add, *, name="X", sample_ids=None):
     _functions(d)[1](H, M, n, det, pinv, floor)
     G, LR, BIG, bad = finalize_stats(H, M, E, det, pinv, n, floor)
     if bad >= 0:
-        sample = bad if sample_ids is None else int(sample_ids[bad])
-        raise ValueError(
-            f"{name}: sample {sample} gives a covariance C_i + Sigma0 + reg_covar * I that is not "
-            "positive definite or not finite (its contacts do not span all "
-            f"{d} dimensions and Sigma0 + reg_covar * I is singular there, or the values are too "
-            "large). Use reg_covar > 0 or a positive Sigma0 in those dimensions."
+        _raise_not_positive_definite(name, bad if sample_ids is None else int(sample_ids[bad]), d)
+    return SetStats(H, M, G, LR, E, BIG, n, d, floor, diag_add)
+
+
+def _raise_not_positive_definite(name, sample, d):
+    raise ValueError(
+        f"{name}: sample {sample} gives a covariance C_i + Sigma0 + reg_covar * I that is not "
+        "positive definite or not finite (its contacts do not span all "
+        f"{d} dimensions and Sigma0 + reg_covar * I is singular there, or the values are too "
+        "large). Use reg_covar > 0 or a positive Sigma0 in those dimensions."
+    )
+
+
+# The per-dimension compiled loops, selected inside compiled code (a jitted function passed
+# as an argument would make its caller uncacheable). numba does not track callees for its
+# on-disk cache: after regenerating ``_unrolled.py`` with a new BLOCK the import-time check
+# there fails; other changes to it need a cache clear, as for every caller in the package.
+@numba.njit(**_NJIT)
+def _diag_d(d, H, M, n, det, pinv, floor):
+    if d == 1:
+        _unrolled.diag_d1(H, M, n, det, pinv, floor)
+    elif d == 2:
+        _unrolled.diag_d2(H, M, n, det, pinv, floor)
+    elif d == 3:
+        _unrolled.diag_d3(H, M, n, det, pinv, floor)
+    elif d == 4:
+        _unrolled.diag_d4(H, M, n, det, pinv, floor)
+    elif d == 5:
+        _unrolled.diag_d5(H, M, n, det, pinv, floor)
+    elif d == 6:
+        _unrolled.diag_d6(H, M, n, det, pinv, floor)
+    elif d == 7:
+        _unrolled.diag_d7(H, M, n, det, pinv, floor)
+    elif d == 8:
+        _unrolled.diag_d8(H, M, n, det, pinv, floor)
+    elif d == 9:
+        _unrolled.diag_d9(H, M, n, det, pinv, floor)
+    else:
+        _unrolled.diag_generic(H, M, n, det, pinv, floor)
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_d(d, x, y, ny, n, out, floor):
+    H, M, G, LR, E, B, SP = x
+    Hy, My, Gy, LRy, Ey, By, SPy = y
+    if d == 1:
+        _unrolled.rows_d1(
+            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
         )
-    return SetStats(H, M, G, LR, E, BIG, n, d, floor)
+    elif d == 2:
+        _unrolled.rows_d2(
+            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    elif d == 3:
+        _unrolled.rows_d3(
+            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    elif d == 4:
+        _unrolled.rows_d4(
+            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    elif d == 5:
+        _unrolled.rows_d5(
+            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    elif d == 6:
+        _unrolled.rows_d6(
+            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    elif d == 7:
+        _unrolled.rows_d7(
+            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    elif d == 8:
+        _unrolled.rows_d8(
+            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    elif d == 9:
+        _unrolled.rows_d9(
+            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    else:
+        _unrolled.rows_generic(
+            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+
+
+@numba.njit(**_NJIT)
+def cross_rows_from_points(points, offsets, diag_add, whiten, floor, y, ny, out):
+    """``K(X, Y)`` for packed sets ``X`` against prepared statistics ``y`` in one call.
+
+    The steps of :func:`prepare_stats` for ``X`` (moments, whitening, diagonal
+    factorisations, ``G``/``LR``/``BIG``) followed by the serial rows of :func:`gram`, on
+    the same compiled functions with the same arguments, so ``out`` (float64, ``(n, ny)``)
+    receives bitwise the values of ``gram(prepare_stats(...), sy)``. Saves the Python work
+    between those calls (a few tens of microseconds, the cost of ~1,000 pairs), which
+    dominates prediction for one or a few candidates. Returns the index of the first set
+    whose covariance is not positive definite (``out`` is then incomplete), else -1.
+    """
+    n = offsets.shape[0] - 1
+    d = points.shape[1]
+    npad = ((n + BLOCK - 1) // BLOCK + 1) * BLOCK
+    means, covs = moments(points, offsets)
+    counts = offsets[1:] - offsets[:-1]
+    H, M, E = prepare_arrays(means, covs, counts, diag_add, whiten, npad)
+    det = np.ones(npad)
+    pinv = np.ones(npad)
+    _diag_d(d, H, M, n, det, pinv, floor)
+    G, LR, BIG, bad = finalize_stats(H, M, E, det, pinv, n, floor)
+    if bad >= 0:
+        return bad
+    n_special = 0
+    for i in range(npad):
+        if (E[i] | BIG[i]) != 0:
+            n_special += 1
+    SP = np.empty(n_special, dtype=np.int64)
+    s = 0
+    for i in range(npad):
+        if (E[i] | BIG[i]) != 0:
+            SP[s] = i
+            s += 1
+    _cross_rows_d(d, (H, M, G, LR, E, BIG, SP), y, ny, n, out, floor)
+    return -1
+
+
+def cross_rows(points, offsets, sy, *, name="X", sample_ids=None):
+    """Float64 ``K(X, Y)`` of packed sets ``X`` against prepared ``sy`` (serial, one call).
+
+    Bitwise equal to ``gram(prepare_stats(*set_moments(X), sy.diag_add), sy)``, and raises
+    the same ``ValueError`` naming the sample.
+    """
+    if points.shape[1] != sy.d or sy.diag_add is None:
+        raise ValueError("Statistics prepared for different dimensions or hyperparameters.")
+    n = offsets.shape[0] - 1
+    out = np.empty((n, sy.n))
+    if n == 0 or sy.n == 0:
+        return out
+    whiten = sy.floor == 1.0
+    bad = cross_rows_from_points(
+        points, offsets, sy.diag_add, whiten, sy.floor, sy.arrays(), sy.n, out
+    )
+    if bad >= 0:
+        _raise_not_positive_definite(
+            name, bad if sample_ids is None else int(sample_ids[bad]), sy.d
+        )
+    return out
 
 
 def _symmetric_row_splits(n, n_tasks):
