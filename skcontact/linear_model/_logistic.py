@@ -578,18 +578,7 @@ class KernelLogisticRegression(ClassifierMixin, CachedParamNamesMixin, BaseEstim
         """
         if not hasattr(self, "dual_coef_"):
             check_is_fitted(self)  # raises NotFittedError
-        K = self._test_gram(X)
-        with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported below
-            scores = K @ self.dual_coef_.T + self.intercept_
-        if not np.isfinite(scores).all():
-            i = int(np.argwhere(~np.isfinite(scores))[0][0])
-            raise ValueError(
-                f"The decision value of sample {i} is not finite: its kernel values (up to "
-                f"{float(np.abs(K[i]).max()):.3g}) overflow; check the scale of the input."
-            )
-        if self.dual_coef_.shape[0] == 1:
-            return scores.ravel()
-        return scores
+        return self._scores_of_rows(self._test_gram(X))
 
     def predict(self, X):
         """Predict class labels.
@@ -604,10 +593,7 @@ class KernelLogisticRegression(ClassifierMixin, CachedParamNamesMixin, BaseEstim
         y_pred : ndarray of shape (n_samples,)
             Predicted labels (the class with the largest probability).
         """
-        scores = self.decision_function(X)
-        if scores.ndim == 1:
-            return self.classes_[(scores > 0).astype(np.intp)]
-        return self.classes_[np.argmax(scores, axis=1)]
+        return self._labels_of_scores(self.decision_function(X))
 
     def predict_log_proba(self, X):
         """Logarithm of the class probabilities, computed without underflow.
@@ -642,7 +628,61 @@ class KernelLogisticRegression(ClassifierMixin, CachedParamNamesMixin, BaseEstim
             multiclass problems these are the one-vs-rest probabilities ``sigmoid(f_k)``
             normalised over the classes.
         """
-        scores = self.decision_function(X)
+        return self._proba_of_scores(self.decision_function(X))
+
+    # Prediction from Gram rows, shared by the public methods and the online predictor
+    # (skcontact.pipeline.online_predictor), so both give the same values bit for bit.
+    def _scores_of_rows(self, K):
+        """Decision values of float64 Gram rows ``K`` (checked finite afterwards)."""
+        with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported below
+            scores = K @ self.dual_coef_.T + self.intercept_
+        if not np.isfinite(scores).all():
+            i = int(np.argwhere(~np.isfinite(scores))[0][0])
+            raise ValueError(
+                f"The decision value of sample {i} is not finite: its kernel values (up to "
+                f"{float(np.abs(K[i]).max()):.3g}) overflow or are not finite; check the "
+                "scale of the input."
+            )
+        if self.dual_coef_.shape[0] == 1:
+            return scores.ravel()
+        return scores
+
+    def _labels_of_scores(self, scores):
+        """Predicted labels of decision values."""
         if scores.ndim == 1:
-            return np.column_stack([expit(-scores), expit(scores)])
+            return self.classes_[(scores > 0).astype(np.intp)]
+        return self.classes_[np.argmax(scores, axis=1)]
+
+    @staticmethod
+    def _proba_of_scores(scores):
+        """Class probabilities of decision values."""
+        if scores.ndim == 1:
+            # [sigmoid(-s), sigmoid(s)] in place: element by element the values of
+            # np.column_stack([expit(-s), expit(s)]), without the temporaries.
+            proba = np.empty((scores.shape[0], 2))
+            np.negative(scores, out=proba[:, 0])
+            proba[:, 1] = scores
+            return expit(proba, out=proba)
         return np.exp(_ovr_log_proba(scores))
+
+    def _online_rows(self, K):
+        """Gram rows that need no validation (the kernel step's own output), else None.
+
+        A float64 2-D ndarray of the training width, when fitted with
+        ``kernel="precomputed"`` on an array without feature names: exactly the input that
+        ``_test_gram`` passes through after its finiteness check, which ``_scores_of_rows``
+        repeats on the scores (a non-finite kernel value gives a non-finite score).
+        """
+        if (
+            type(K) is np.ndarray
+            and K.dtype == np.float64
+            and K.ndim == 2
+            and K.shape[0] > 0
+            and K.shape[1] == getattr(self, "n_features_in_", -1)
+            and isinstance(self.kernel, str)
+            and self.kernel == "precomputed"
+            and hasattr(self, "dual_coef_")
+            and not hasattr(self, "feature_names_in_")
+        ):
+            return K
+        return None
