@@ -8,11 +8,15 @@ pipeline on one or a few contact sets per control step. This script times that c
 * 1, 10 and 100 candidates, against 100, 1,000 and 10,000 training sets (d = 6: positions
   and unit normals, 3..30 contacts per set),
 
-beside the cost of the kernel values alone: the *marginal* cost of one candidate's kernel row,
+each through the pipeline's own ``predict_proba`` ("pipe") and through
+:func:`skcontact.pipeline.online_predictor` ("online", the low-overhead path for control loops,
+bitwise the same probabilities; checked here), beside the cost of the kernel values alone: the
+*marginal* cost of one candidate's kernel row,
 ``(t(transform of 200 candidates) - t(transform of 1)) / 199`` with the fitted kernel, i.e.
 what one more candidate adds inside a large ``transform`` once every fixed cost is paid. The
 ratio ``predict_proba(1 candidate) / marginal`` is the fixed overhead of a call in units of
-its kernel work. Goal: at most 5x for one candidate against 1,000 training sets.
+its kernel work. Goal: at most 5x for one candidate against 1,000 training sets (the last
+lines say whether each path meets it).
 
 Every time is the best of several batches of calls (``--repeats-scale`` scales their number),
 after a warm-up call, with one BLAS thread and ``n_jobs=None``. The classifier on 10,000
@@ -39,6 +43,7 @@ from skcontact import ContactSets
 from skcontact.frames import ContactFrameAligner
 from skcontact.kernels import BhattacharyyaKernel
 from skcontact.linear_model import KernelLogisticRegression
+from skcontact.pipeline import online_predictor
 
 GOAL = 5.0
 
@@ -91,12 +96,13 @@ def main():
     _, candidates, _ = make_sets(200, seed=1)
     print(f"predict_proba latency, one thread (goal: 1 candidate vs 1,000 <= {GOAL:g}x marginal)")
     header = (
-        f"{'pipeline':<24}{'n_train':>8}{'marginal':>11}"
-        + "".join(f"{f'{m} cand':>11}{'ratio':>7}" for m in (1, 10, 100))
+        f"{'pipeline':<24}{'n_train':>8}{'marginal':>10}"
+        + "".join(f"{f'{m} cand':>10}{'ratio':>7}{'online':>10}{'ratio':>7}" for m in (1, 10, 100))
         + f"{'per cand (100)':>16}"
     )
     print(header)
     print("-" * len(header))
+    goal_rows = []
     with threadpool_limits(1):
         for n_train in args.sizes:
             X, _, y = make_sets(n_train, seed=0)
@@ -105,6 +111,7 @@ def main():
                 ("kernel + KLR", (BhattacharyyaKernel(),)),
             ):
                 pipe = fit_pipeline(steps, X, y, n_train)
+                online = online_predictor(pipe)
                 kernel = pipe[-2]
                 # The kernel's input inside the pipeline (aligned sets for the first pipeline).
                 inner = candidates
@@ -115,18 +122,39 @@ def main():
                 inner1 = inner[:1] if isinstance(inner, list) else inner.take([0])
                 t1 = best_time(lambda k=kernel, c=inner1: k.transform(c), calls * 20, 5)
                 marginal = max((t200 - t1) / 199, 1e-12)
-                row = f"{name:<24}{n_train:>8}{marginal * 1e6:>9.1f}us"
+                row = f"{name:<24}{n_train:>8}{marginal * 1e6:>8.1f}us"
                 for m in (1, 10, 100):
                     cand = candidates[:m]
+                    if not np.array_equal(online.predict_proba(cand), pipe.predict_proba(cand)):
+                        raise AssertionError("online_predictor differs from the pipeline")
                     n_calls = max(1, round(scale * 2e6 / (n_train * m + 2e3)))
-                    t = best_time(lambda p=pipe, c=cand: p.predict_proba(c), n_calls, 5)
-                    row += f"{t * 1e6:>9.0f}us{t / (m * marginal):>6.1f}x"
-                row += f"{t / 100 * 1e6:>14.1f}us"
+                    # Alternate the two paths batch by batch so that both see the same load.
+                    t_pipe, t_online = np.inf, np.inf
+                    for _ in range(5):
+                        t_pipe = min(
+                            t_pipe, best_time(lambda c=cand, p=pipe: p.predict_proba(c), n_calls, 1)
+                        )
+                        t_online = min(
+                            t_online,
+                            best_time(lambda c=cand, o=online: o.predict_proba(c), n_calls, 1),
+                        )
+                    for t in (t_pipe, t_online):
+                        row += f"{t * 1e6:>8.0f}us{t / (m * marginal):>6.1f}x"
+                    if m == 1 and n_train == 1000:
+                        goal_rows.append((name, t_pipe / marginal, t_online / marginal))
+                row += f"{t_online / 100 * 1e6:>14.1f}us"
                 print(row, flush=True)
     print(
         "ratio = predict_proba time / (candidates x marginal cost of one candidate's kernel "
-        "row); 'per cand (100)' is the 100-candidate time per candidate."
+        "row); 'online' is skcontact.pipeline.online_predictor(pipe).predict_proba; "
+        "'per cand (100)' is its 100-candidate time per candidate."
     )
+    for name, r_pipe, r_online in goal_rows:
+        verdict = "met" if r_online <= GOAL else "NOT met"
+        print(
+            f"goal ({GOAL:g}x, 1 candidate vs 1,000), {name}: pipeline {r_pipe:.1f}x, "
+            f"online {r_online:.1f}x -> {verdict}"
+        )
 
 
 if __name__ == "__main__":
