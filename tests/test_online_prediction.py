@@ -168,3 +168,179 @@ def test_aligner_explicit_columns_still_checked(training):
     aligner.set_params(position_columns=(0, 1, 9))
     with pytest.raises(ValueError, match="Column indices"):
         aligner.transform(_sets(2, 5))
+
+
+# ------------------------------------------------------------------ the fused kernel rows
+@pytest.mark.parametrize("d", [1, 2, 3, 6, 9, 10])
+def test_few_rows_path_bitwise_equal_to_the_general_engine(d):
+    # transform of a few sets takes one compiled call (moments, whitening, factorisation,
+    # rows); compare with the engine's separate steps, for unrolled and generic d, including
+    # empty sets, single contacts, a flat set and a far-spread (log-domain) set.
+    from skcontact.kernels import _engine, set_moments
+
+    rng = np.random.default_rng(d)
+    train = [rng.normal(size=(int(rng.integers(0, 7)), d)) for _ in range(90)]
+    train[7] = rng.normal(size=(3, d)) * 1e9
+    cand = [rng.normal(size=(int(rng.integers(0, 5)), d)) for _ in range(12)]
+    cand[1] = rng.normal(size=(1, d))
+    cand[2] = np.c_[rng.normal(size=(4, 1)) * 10.0, np.zeros((4, d - 1))]
+    cand[3] = rng.normal(size=(5, d)) * 1e9
+    cand[4] = np.empty((0, d))
+    for kwargs in ({}, {"sigma_p": 0.0, "sigma_n": 0.0}, {"sigma0": np.full(d, 0.3)}):
+        kernel = BhattacharyyaKernel(**kwargs).fit(train)
+        diag_add = np.array(kernel.effective_params_[2])
+        expected = _engine.gram(
+            _engine.prepare_stats(*set_moments(ContactSets.from_list(cand)), diag_add),
+            _engine.prepare_stats(*set_moments(ContactSets.from_list(train)), diag_add),
+        )
+        np.testing.assert_array_equal(kernel.transform(cand), expected)
+        np.testing.assert_array_equal(kernel.transform(cand[3:4]), expected[3:4])
+        f32 = BhattacharyyaKernel(**kwargs, dtype=np.float32).fit(train).transform(cand)
+        assert f32.dtype == np.float32
+        np.testing.assert_array_equal(f32, expected.astype(np.float32))
+
+
+def test_few_rows_path_names_a_singular_sample():
+    # Without regularisation a set that does not span all dimensions has no Gaussian fit.
+    rng = np.random.default_rng(3)
+    train = [rng.normal(size=(8, 3)) for _ in range(5)]
+    kernel = BhattacharyyaKernel(sigma_p=0.0, sigma_n=0.0, reg_covar=0.0).fit(train)
+    cand = [rng.normal(size=(8, 3)), rng.normal(size=(2, 3))]
+    with pytest.raises(ValueError, match="X: sample 1 gives a covariance"):
+        kernel.transform(cand)
+
+
+# ------------------------------------------------------------------ online_predictor
+def _pipelines(X, y):
+    return {
+        "kernel": make_pipeline(
+            BhattacharyyaKernel(sigma_p=0.03, sigma_n=0.4), KernelLogisticRegression(C=3.0)
+        ).fit(X, y),
+        "aligner": make_pipeline(
+            ContactFrameAligner(), BhattacharyyaKernel(), KernelLogisticRegression()
+        ).fit(X, y),
+    }
+
+
+@pytest.mark.parametrize("n_candidates", [1, 10, 100])
+def test_online_predictor_bitwise_equal_to_the_pipeline(training, n_candidates):
+    from skcontact.pipeline import online_predictor
+
+    X, y = training
+    cand = _sets(n_candidates, 11, empty=(0,) if n_candidates > 1 else ())
+    if n_candidates > 2:
+        cand[2] = cand[2][:1]  # a single contact
+    for name, pipe in _pipelines(X, y).items():
+        online = online_predictor(pipe)
+        proba_ref, dec_ref = _reference(pipe, X, cand)
+        inputs = {
+            "list": cand,
+            "ContactSets": ContactSets.from_list(cand),
+            "view": ContactSets.from_list(_sets(3, 2) + cand).take(np.arange(3, 3 + n_candidates)),
+            "padded": _padded(cand),
+        }
+        for kind, Xc in inputs.items():
+            msg = f"{name}, {kind}"
+            for _ in range(2):
+                np.testing.assert_array_equal(online.predict_proba(Xc), proba_ref, err_msg=msg)
+                np.testing.assert_array_equal(online.decision_function(Xc), dec_ref, err_msg=msg)
+            np.testing.assert_array_equal(online.predict(Xc), pipe.predict(Xc), err_msg=msg)
+            assert online.predict(Xc).dtype == pipe.predict(Xc).dtype
+        np.testing.assert_array_equal(online.classes_, pipe.classes_)
+
+
+def test_online_predictor_multiclass_and_other_final_steps(training):
+    from sklearn.svm import SVC
+
+    from skcontact.pipeline import online_predictor
+
+    X, _ = training
+    y3 = np.arange(len(X)) % 3
+    cand = _sets(6, 12, empty=(4,))
+    multi = make_pipeline(BhattacharyyaKernel(sigma_p=0.03), KernelLogisticRegression()).fit(X, y3)
+    svc = make_pipeline(
+        ContactFrameAligner(), "passthrough", BhattacharyyaKernel(), SVC(kernel="precomputed")
+    ).fit(X, y3)
+    object_kernel = make_pipeline(KernelLogisticRegression(kernel=BhattacharyyaKernel())).fit(
+        X, y3 % 2
+    )
+    for pipe in (multi, svc, object_kernel):
+        online = online_predictor(pipe)
+        np.testing.assert_array_equal(online.decision_function(cand), pipe.decision_function(cand))
+        np.testing.assert_array_equal(online.predict(cand), pipe.predict(cand))
+    for pipe in (multi, object_kernel):
+        np.testing.assert_array_equal(
+            online_predictor(pipe).predict_proba(cand), pipe.predict_proba(cand)
+        )
+    # SVC without probability=True has no predict_proba: same refusal as the pipeline.
+    with pytest.raises(AttributeError):
+        svc.predict_proba(cand)
+    with pytest.raises(AttributeError):
+        online_predictor(svc).predict_proba(cand)
+
+
+def test_online_predictor_follows_refits_and_replaced_steps(training):
+    from skcontact.pipeline import online_predictor
+
+    X, y = training
+    cand = _sets(5, 13)
+    pipe = make_pipeline(BhattacharyyaKernel(), KernelLogisticRegression()).fit(X, y)
+    online = online_predictor(pipe)
+    before = online.predict_proba(cand)
+    pipe.set_params(bhattacharyyakernel__sigma_p=0.1).fit(X[:40], y[:40])
+    after = online.predict_proba(cand)
+    np.testing.assert_array_equal(after, pipe.predict_proba(cand))
+    assert not np.array_equal(before, after)
+    pipe.set_params(bhattacharyyakernel=BhattacharyyaKernel(sigma_n=0.5)).fit(X, y)
+    np.testing.assert_array_equal(online.predict_proba(cand), pipe.predict_proba(cand))
+
+
+def test_online_predictor_bad_input_errors(training):
+    from sklearn.exceptions import NotFittedError
+    from sklearn.preprocessing import StandardScaler
+
+    from skcontact.pipeline import online_predictor
+
+    X, y = training
+    pipe = make_pipeline(
+        ContactFrameAligner(), BhattacharyyaKernel(), KernelLogisticRegression()
+    ).fit(X, y)
+    online = online_predictor(pipe)
+    cand = _sets(4, 14)
+    cand[2] = cand[2].copy()
+    cand[2][0, 1] = np.nan
+    with pytest.raises(ValueError, match="sample 2 contains a non-finite value"):
+        online.predict_proba(cand)
+    with pytest.raises(ValueError, match="sample 1 has contacts with 5 features"):
+        online.predict_proba([np.zeros((2, 6)), np.zeros((2, 5))])
+    with pytest.raises(ValueError, match="features"):
+        online_predictor(pipe[1:]).predict_proba([np.zeros((2, 5))])
+    with pytest.raises(TypeError, match="ContactSets, a list"):
+        online.predict_proba("grasp")
+    # No candidates: the same refusal as the pipeline's.
+    empty = ContactSets.from_list([], n_features=6)
+    with pytest.raises(ValueError) as expected:
+        pipe.predict_proba(empty)
+    with pytest.raises(ValueError) as got:
+        online.predict_proba(empty)
+    assert str(got.value) == str(expected.value)
+    with pytest.raises(TypeError, match="Pipeline"):
+        online_predictor(pipe[-1])
+    with pytest.raises(NotFittedError):
+        online_predictor(make_pipeline(BhattacharyyaKernel(), KernelLogisticRegression()))
+    scaled = make_pipeline(StandardScaler(), KernelLogisticRegression(kernel="rbf"))
+    scaled.fit(np.random.default_rng(0).normal(size=(20, 3)), np.arange(20) % 2)
+    with pytest.raises(TypeError, match="first step takes contact sets"):
+        online_predictor(scaled)
+
+
+def test_binary_probabilities_equal_the_column_stack_of_expit():
+    from scipy.special import expit
+
+    rng = np.random.default_rng(5)
+    scores = rng.normal(size=257) * rng.choice([1e-3, 1.0, 40.0, 800.0], size=257)
+    expected = np.column_stack([expit(-scores), expit(scores)])
+    for s in (scores, scores[::3], scores[:1]):
+        got = KernelLogisticRegression._proba_of_scores(s)
+        np.testing.assert_array_equal(got, np.column_stack([expit(-s), expit(s)]))
+    np.testing.assert_array_equal(KernelLogisticRegression._proba_of_scores(scores), expected)
