@@ -37,6 +37,7 @@ PUBLIC_MODULES = (
     "skcontact.cluster",
     "skcontact.kernel_approximation",
     "skcontact.classifier",
+    "skcontact.pipeline",
     "skcontact.gaussian_process",
     "skcontact.placement",
     "skcontact.model_selection",

@@ -124,6 +124,7 @@ PUBLIC_MODULES = (
     "skcontact.frames",
     "skcontact.extraction",
     "skcontact.linear_model",
+    "skcontact.pipeline",
     "skcontact.cluster",
     "skcontact.kernel_approximation",
     "skcontact.gaussian_process",

@@ -126,6 +126,31 @@ class OnlinePredictor:
     See Also
     --------
     online_predictor : Builds this object.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sklearn.pipeline import make_pipeline
+    >>> from skcontact.frames import ContactFrameAligner
+    >>> from skcontact.kernels import BhattacharyyaKernel
+    >>> from skcontact.linear_model import KernelLogisticRegression
+    >>> from skcontact.pipeline import online_predictor
+    >>> rng = np.random.default_rng(0)
+    >>> def grasp(spread):  # contact positions (m) and unit normals
+    ...     normals = rng.normal(size=(5, 3))
+    ...     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    ...     return np.hstack([rng.normal(scale=spread, size=(5, 3)), normals])
+    >>> X = [grasp(0.05 * (1 + i % 2)) for i in range(20)]
+    >>> y = np.arange(20) % 2
+    >>> model = make_pipeline(
+    ...     ContactFrameAligner(), BhattacharyyaKernel(), KernelLogisticRegression()
+    ... ).fit(X, y)
+    >>> predictor = online_predictor(model)
+    >>> predictor
+    OnlinePredictor(steps: contactframealigner, bhattacharyyakernel, kernellogisticregression)
+    >>> candidates = [grasp(0.05) for _ in range(3)]
+    >>> predictor.predict(candidates).shape
+    (3,)
     """
 
     def __init__(self, pipeline):
