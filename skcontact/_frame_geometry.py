@@ -40,6 +40,28 @@ def _same_value(a, b):
 # ---------------------------------------------------------------------------- geometry
 
 
+def _cross(a, b):
+    """Row-wise cross products of two ``(n, 3)`` float64 arrays: ``np.cross(a, b)``.
+
+    The same products and differences as NumPy's implementation (elementwise, so bit for
+    bit its result) without its axis handling, which costs several times the arithmetic
+    for the few sets of one online prediction.
+    """
+    out = np.empty((a.shape[0], 3))
+    np.multiply(a[:, 1], b[:, 2], out=out[:, 0])
+    out[:, 0] -= a[:, 2] * b[:, 1]
+    np.multiply(a[:, 2], b[:, 0], out=out[:, 1])
+    out[:, 1] -= a[:, 0] * b[:, 2]
+    np.multiply(a[:, 0], b[:, 1], out=out[:, 2])
+    out[:, 2] -= a[:, 1] * b[:, 0]
+    return out
+
+
+def _norms(v, keepdims=False):
+    """``np.linalg.norm(v, axis=1, keepdims=keepdims)`` of a real 2-D array (same calls)."""
+    return np.sqrt(np.add.reduce(v * v, axis=1, keepdims=keepdims))
+
+
 def _reference_directions(axes, reference):
     """Unit in-plane reference direction ``b1`` for each unit axis, shape (n, 3).
 
@@ -56,10 +78,10 @@ def _reference_directions(axes, reference):
     else:
         r = np.broadcast_to(reference, (n, 3)).astype(np.float64)
         # Fall back to the world rule where the reference is (nearly) parallel to the axis.
-        parallel = np.linalg.norm(np.cross(r, axes), axis=1) <= 1e-6 * np.linalg.norm(r, axis=1)
+        parallel = _norms(_cross(r, axes)) <= 1e-6 * _norms(r)
         r = np.where(parallel[:, None], world, r)
     b1 = r - np.sum(r * axes, axis=1, keepdims=True) * axes
-    norm = np.linalg.norm(b1, axis=1, keepdims=True)
+    norm = _norms(b1, keepdims=True)
     return b1 / np.where(norm > 0, norm, 1.0)
 
 
@@ -86,7 +108,7 @@ def _axis_frames(positions, offsets, origins, axes, *, handedness, reference, to
     rep = np.repeat(np.arange(n), counts)
     q = positions - origins[rep]
     b1 = _reference_directions(axes, reference)
-    b2 = np.cross(axes, b1)
+    b2 = _cross(axes, b1)
 
     def total(w):
         return np.bincount(rep, weights=w, minlength=n)
@@ -143,9 +165,9 @@ def _axis_frames(positions, offsets, origins, axes, *, handedness, reference, to
     v2 = np.where(fallback, 0.0, v2)
 
     a_y = v1[:, None] * b1 + v2[:, None] * b2
-    norm = np.linalg.norm(a_y, axis=1, keepdims=True)
+    norm = _norms(a_y, keepdims=True)
     a_y /= np.where(norm > 0, norm, 1.0)
-    a_z = np.cross(axes, a_y)
+    a_z = _cross(axes, a_y)
     if handedness == "left":
         a_z = -a_z
     return np.stack([axes, a_y, a_z], axis=2)

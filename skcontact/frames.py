@@ -36,6 +36,13 @@ __all__ = ["ContactFrameAligner", "interaction_frame"]
 #: Direction of gravity in the world frame used by default (z up).
 GRAVITY = np.array([0.0, 0.0, -1.0])
 
+# GRAVITY as the rows of a constant default axis become, normalised (it is a unit vector;
+# computed the same way so that nothing depends on that).
+_UNIT_GRAVITY = np.where(
+    _unit_rows(GRAVITY[None])[1][:, None], GRAVITY, _unit_rows(GRAVITY[None])[0]
+)
+_UNIT_GRAVITY.setflags(write=False)
+
 _ORTHONORMAL_TOL = 1e-6
 _UNIT_TOL = 1e-6  # as in the extractors: relative error on a normal's length
 
@@ -612,16 +619,20 @@ class ContactFrameAligner(TransformerMixin, CachedParamNamesMixin, BaseEstimator
             else:
                 rots = np.tile(np.asarray(self.rotation, dtype=np.float64), (n, 1, 1))
             return rots, origins
-        if self._axis_mode(X) == "metadata":
-            axes = np.asarray(X.metadata[self.axis_key], dtype=np.float64).reshape(n, 3)
-        else:
-            axis = GRAVITY if isinstance(self.axis, str) else self.axis
-            axes = np.tile(np.asarray(axis, dtype=np.float64), (n, 1))
         # Axes of any finite magnitude are normalised (overflow-safe). Rows the validation
         # rejects (zero or non-finite axes) can only occur outside the requested view when a
         # whole root is mapped; keep them finite there.
-        axes, none = _unit_rows(axes)
-        axes = np.where(none[:, None], GRAVITY, axes)
+        if self._axis_mode(X) == "metadata":
+            axes = np.asarray(X.metadata[self.axis_key], dtype=np.float64).reshape(n, 3)
+            axes, none = _unit_rows(axes)
+            axes = np.where(none[:, None], GRAVITY, axes)
+        elif isinstance(self.axis, str):
+            axes = np.tile(_UNIT_GRAVITY, (n, 1))
+        else:
+            # One constant axis: normalised once (row by row, so the same values as
+            # normalising every copy).
+            axis, none = _unit_rows(np.asarray(self.axis, dtype=np.float64).reshape(1, 3))
+            axes = np.tile(np.where(none[:, None], GRAVITY, axis), (n, 1))
         ref = None if self.reference is None else _check_vector(self.reference, "", unit=True)
         rots = _axis_frames(
             positions,

@@ -344,3 +344,41 @@ def test_binary_probabilities_equal_the_column_stack_of_expit():
         got = KernelLogisticRegression._proba_of_scores(s)
         np.testing.assert_array_equal(got, np.column_stack([expit(-s), expit(s)]))
     np.testing.assert_array_equal(KernelLogisticRegression._proba_of_scores(scores), expected)
+
+
+# ------------------------------------------------------------------ the aligner's shortcuts
+def test_frame_geometry_helpers_equal_numpy_bit_for_bit():
+    from skcontact._frame_geometry import _cross, _norms
+
+    rng = np.random.default_rng(6)
+    a = rng.normal(size=(50, 3)) * rng.choice([1e-160, 1e-3, 1.0, 1e150], size=(50, 1))
+    b = rng.normal(size=(50, 3)) * rng.choice([1e-160, 1.0, 1e160], size=(50, 1))
+    a[0] = [-0.0, 0.0, -0.0]
+    a[1, 2] = np.inf
+    b[2] = [np.nan, 1.0, 2.0]
+    views = (a, a[::2], np.asfortranarray(a), a[:1], a[:0])
+    with np.errstate(all="ignore"):
+        for x in views:
+            y = b[: len(x)]
+            np.testing.assert_array_equal(_cross(x, y), np.cross(x, y))
+            np.testing.assert_array_equal(_norms(x), np.linalg.norm(x, axis=1))
+            np.testing.assert_array_equal(
+                _norms(x, keepdims=True), np.linalg.norm(x, axis=1, keepdims=True)
+            )
+
+
+@pytest.mark.parametrize(
+    "axis", ["auto", [0.0, 0.0, -1.0], [0.3, -2.0, 0.5], [1e-200, 0.0, 3e-200]]
+)
+def test_constant_axis_normalised_once_equals_per_sample_axes(axis):
+    # A constant axis is normalised once and repeated; the metadata path normalises every
+    # sample's copy. Both must give the same frames, bit for bit.
+    X = ContactSets.from_list(_sets(30, 7, empty=(3,)))
+    value = [0.0, 0.0, -1.0] if axis == "auto" else axis
+    per_sample = ContactSets.from_list(
+        X.to_list(), metadata={"axis": np.tile(np.asarray(value, dtype=float), (len(X), 1))}
+    )
+    const = ContactFrameAligner(axis=axis).fit(X).transform(X)
+    meta = ContactFrameAligner(axis="metadata").fit(per_sample).transform(per_sample)
+    np.testing.assert_array_equal(const.points, meta.points)
+    np.testing.assert_array_equal(const.metadata["frame_rotation"], meta.metadata["frame_rotation"])
