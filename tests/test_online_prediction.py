@@ -171,7 +171,7 @@ def test_aligner_explicit_columns_still_checked(training):
 
 
 # ------------------------------------------------------------------ the fused kernel rows
-@pytest.mark.parametrize("d", [1, 2, 3, 6, 9, 10])
+@pytest.mark.parametrize("d", [*range(1, 11), 12])
 def test_few_rows_path_bitwise_equal_to_the_general_engine(d):
     # transform of a few sets takes one compiled call (moments, whitening, factorisation,
     # rows); compare with the engine's separate steps, for unrolled and generic d, including
@@ -195,6 +195,11 @@ def test_few_rows_path_bitwise_equal_to_the_general_engine(d):
         )
         np.testing.assert_array_equal(kernel.transform(cand), expected)
         np.testing.assert_array_equal(kernel.transform(cand[3:4]), expected[3:4])
+        packed = ContactSets.from_list(cand)
+        fortran = np.asfortranarray(packed.points)
+        np.testing.assert_array_equal(
+            _engine.cross_rows(fortran, packed.offsets, kernel._prepared_fit()), expected
+        )
         f32 = BhattacharyyaKernel(**kwargs, dtype=np.float32).fit(train).transform(cand)
         assert f32.dtype == np.float32
         np.testing.assert_array_equal(f32, expected.astype(np.float32))

@@ -291,116 +291,174 @@ def _raise_not_positive_definite(name, sample, d):
     )
 
 
-# The per-dimension compiled loops, selected inside compiled code (a jitted function passed
-# as an argument would make its caller uncacheable). numba does not track callees for its
-# on-disk cache: after regenerating ``_unrolled.py`` with a new BLOCK the import-time check
-# there fails; other changes to it need a cache clear, as for every caller in the package.
 @numba.njit(**_NJIT)
-def _diag_d(d, H, M, n, det, pinv, floor):
-    if d == 1:
-        _unrolled.diag_d1(H, M, n, det, pinv, floor)
-    elif d == 2:
-        _unrolled.diag_d2(H, M, n, det, pinv, floor)
-    elif d == 3:
-        _unrolled.diag_d3(H, M, n, det, pinv, floor)
-    elif d == 4:
-        _unrolled.diag_d4(H, M, n, det, pinv, floor)
-    elif d == 5:
-        _unrolled.diag_d5(H, M, n, det, pinv, floor)
-    elif d == 6:
-        _unrolled.diag_d6(H, M, n, det, pinv, floor)
-    elif d == 7:
-        _unrolled.diag_d7(H, M, n, det, pinv, floor)
-    elif d == 8:
-        _unrolled.diag_d8(H, M, n, det, pinv, floor)
-    elif d == 9:
-        _unrolled.diag_d9(H, M, n, det, pinv, floor)
-    else:
-        _unrolled.diag_generic(H, M, n, det, pinv, floor)
-
-
-@numba.njit(**_NJIT)
-def _cross_rows_d(d, x, y, ny, n, out, floor):
-    H, M, G, LR, E, B, SP = x
-    Hy, My, Gy, LRy, Ey, By, SPy = y
-    if d == 1:
-        _unrolled.rows_d1(
-            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
-        )
-    elif d == 2:
-        _unrolled.rows_d2(
-            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
-        )
-    elif d == 3:
-        _unrolled.rows_d3(
-            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
-        )
-    elif d == 4:
-        _unrolled.rows_d4(
-            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
-        )
-    elif d == 5:
-        _unrolled.rows_d5(
-            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
-        )
-    elif d == 6:
-        _unrolled.rows_d6(
-            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
-        )
-    elif d == 7:
-        _unrolled.rows_d7(
-            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
-        )
-    elif d == 8:
-        _unrolled.rows_d8(
-            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
-        )
-    elif d == 9:
-        _unrolled.rows_d9(
-            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
-        )
-    else:
-        _unrolled.rows_generic(
-            H, M, G, LR, E, B, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
-        )
-
-
-@numba.njit(**_NJIT)
-def cross_rows_from_points(points, offsets, diag_add, whiten, floor, y, ny, out):
-    """``K(X, Y)`` for packed sets ``X`` against prepared statistics ``y`` in one call.
-
-    The steps of :func:`prepare_stats` for ``X`` (moments, whitening, diagonal
-    factorisations, ``G``/``LR``/``BIG``) followed by the serial rows of :func:`gram`, on
-    the same compiled functions with the same arguments, so ``out`` (float64, ``(n, ny)``)
-    receives bitwise the values of ``gram(prepare_stats(...), sy)``. Saves the Python work
-    between those calls (a few tens of microseconds, the cost of ~1,000 pairs), which
-    dominates prediction for one or a few candidates. Returns the index of the first set
-    whose covariance is not positive definite (``out`` is then incomplete), else -1.
-    """
+def _new_set_arrays(points, offsets, diag_add, whiten):
+    """``prepare_stats``'s moments and whitening of packed sets, as one compiled call."""
     n = offsets.shape[0] - 1
-    d = points.shape[1]
     npad = ((n + BLOCK - 1) // BLOCK + 1) * BLOCK
     means, covs = moments(points, offsets)
     counts = offsets[1:] - offsets[:-1]
     H, M, E = prepare_arrays(means, covs, counts, diag_add, whiten, npad)
-    det = np.ones(npad)
-    pinv = np.ones(npad)
-    _diag_d(d, H, M, n, det, pinv, floor)
+    return H, M, E, np.ones(npad), np.ones(npad), n
+
+
+@numba.njit(**_NJIT)
+def _new_set_factors(H, M, E, det, pinv, n, floor):
+    """``prepare_stats``'s ``G``, ``LR``, ``BIG``, special sets and first bad set (or -1)."""
     G, LR, BIG, bad = finalize_stats(H, M, E, det, pinv, n, floor)
-    if bad >= 0:
-        return bad
-    n_special = 0
-    for i in range(npad):
-        if (E[i] | BIG[i]) != 0:
-            n_special += 1
-    SP = np.empty(n_special, dtype=np.int64)
-    s = 0
-    for i in range(npad):
-        if (E[i] | BIG[i]) != 0:
-            SP[s] = i
-            s += 1
-    _cross_rows_d(d, (H, M, G, LR, E, BIG, SP), y, ny, n, out, floor)
-    return -1
+    SP = np.flatnonzero((E | BIG) != 0).astype(np.int64)
+    return G, LR, BIG, SP, bad
+
+
+# K(X, Y) of new packed sets X against prepared statistics y in one compiled call per d: the
+# steps of prepare_stats for X followed by the serial rows of gram, on the same compiled
+# functions with the same arguments, so ``out`` receives bitwise the values of
+# ``gram(prepare_stats(...), sy)``. This saves the Python work between those calls (a few
+# tens of microseconds, the cost of ~1,000 pairs), which dominates the prediction of one or
+# a few candidates. One function per d (not one dispatching on d) so that a first call
+# compiles only its own d's loops. numba's on-disk cache does not track callees: after
+# regenerating _unrolled.py, clear the cache (as for every caller of those loops).
+@numba.njit(**_NJIT)
+def _cross_rows_d1(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_d1(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_d1(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_d2(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_d2(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_d2(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_d3(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_d3(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_d3(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_d4(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_d4(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_d4(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_d5(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_d5(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_d5(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_d6(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_d6(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_d6(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_d7(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_d7(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_d7(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_d8(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_d8(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_d8(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_d9(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_d9(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_d9(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_generic(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_generic(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_generic(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+_CROSS_ROWS = {
+    1: _cross_rows_d1,
+    2: _cross_rows_d2,
+    3: _cross_rows_d3,
+    4: _cross_rows_d4,
+    5: _cross_rows_d5,
+    6: _cross_rows_d6,
+    7: _cross_rows_d7,
+    8: _cross_rows_d8,
+    9: _cross_rows_d9,
+}
 
 
 def cross_rows(points, offsets, sy, *, name="X", sample_ids=None):
@@ -416,9 +474,11 @@ def cross_rows(points, offsets, sy, *, name="X", sample_ids=None):
     if n == 0 or sy.n == 0:
         return out
     whiten = sy.floor == 1.0
-    bad = cross_rows_from_points(
-        points, offsets, sy.diag_add, whiten, sy.floor, sy.arrays(), sy.n, out
-    )
+    # Contiguous inputs: one compiled signature (ContactSets' arrays already are).
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    offsets = np.ascontiguousarray(offsets, dtype=np.int64)
+    func = _CROSS_ROWS.get(sy.d, _cross_rows_generic)
+    bad = func(points, offsets, sy.diag_add, whiten, sy.floor, sy.arrays(), sy.n, out)
     if bad >= 0:
         _raise_not_positive_definite(
             name, bad if sample_ids is None else int(sample_ids[bad]), sy.d
