@@ -233,11 +233,13 @@ def _functions(d):
 class SetStats:
     """Prepared per-set statistics for one ``D = diag(Sigma0) + reg_covar * I``."""
 
-    __slots__ = ("BIG", "E", "G", "H", "LR", "M", "SP", "d", "floor", "n")
+    __slots__ = ("BIG", "E", "G", "H", "LR", "M", "SP", "d", "diag_add", "floor", "n")
 
-    def __init__(self, H, M, G, LR, E, BIG, n, d, floor):
+    def __init__(self, H, M, G, LR, E, BIG, n, d, floor, diag_add=None):
         self.H, self.M, self.G, self.LR, self.E, self.BIG = H, M, G, LR, E, BIG
         self.n, self.d, self.floor = n, d, floor
+        # The D the statistics were prepared with (for cross_rows of new sets against them).
+        self.diag_add = diag_add
         # Indices of the special (empty or extreme) sets, which take the slow path.
         self.SP = np.flatnonzero((E | BIG) != 0).astype(np.int64)
 
@@ -276,14 +278,212 @@ def prepare_stats(means, covs, counts, diag_add, *, name="X", sample_ids=None):
     _functions(d)[1](H, M, n, det, pinv, floor)
     G, LR, BIG, bad = finalize_stats(H, M, E, det, pinv, n, floor)
     if bad >= 0:
-        sample = bad if sample_ids is None else int(sample_ids[bad])
-        raise ValueError(
-            f"{name}: sample {sample} gives a covariance C_i + Sigma0 + reg_covar * I that is not "
-            "positive definite or not finite (its contacts do not span all "
-            f"{d} dimensions and Sigma0 + reg_covar * I is singular there, or the values are too "
-            "large). Use reg_covar > 0 or a positive Sigma0 in those dimensions."
+        _raise_not_positive_definite(name, bad if sample_ids is None else int(sample_ids[bad]), d)
+    return SetStats(H, M, G, LR, E, BIG, n, d, floor, diag_add)
+
+
+def _raise_not_positive_definite(name, sample, d):
+    raise ValueError(
+        f"{name}: sample {sample} gives a covariance C_i + Sigma0 + reg_covar * I that is not "
+        "positive definite or not finite (its contacts do not span all "
+        f"{d} dimensions and Sigma0 + reg_covar * I is singular there, or the values are too "
+        "large). Use reg_covar > 0 or a positive Sigma0 in those dimensions."
+    )
+
+
+@numba.njit(**_NJIT)
+def _new_set_arrays(points, offsets, diag_add, whiten):
+    """``prepare_stats``'s moments and whitening of packed sets, as one compiled call."""
+    n = offsets.shape[0] - 1
+    npad = ((n + BLOCK - 1) // BLOCK + 1) * BLOCK
+    means, covs = moments(points, offsets)
+    counts = offsets[1:] - offsets[:-1]
+    H, M, E = prepare_arrays(means, covs, counts, diag_add, whiten, npad)
+    return H, M, E, np.ones(npad), np.ones(npad), n
+
+
+@numba.njit(**_NJIT)
+def _new_set_factors(H, M, E, det, pinv, n, floor):
+    """``prepare_stats``'s ``G``, ``LR``, ``BIG``, special sets and first bad set (or -1)."""
+    G, LR, BIG, bad = finalize_stats(H, M, E, det, pinv, n, floor)
+    SP = np.flatnonzero((E | BIG) != 0).astype(np.int64)
+    return G, LR, BIG, SP, bad
+
+
+# K(X, Y) of new packed sets X against prepared statistics y in one compiled call per d: the
+# steps of prepare_stats for X followed by the serial rows of gram, on the same compiled
+# functions with the same arguments, so ``out`` receives bitwise the values of
+# ``gram(prepare_stats(...), sy)``. This saves the Python work between those calls (a few
+# tens of microseconds, the cost of ~1,000 pairs), which dominates the prediction of one or
+# a few candidates. One function per d (not one dispatching on d) so that a first call
+# compiles only its own d's loops. numba's on-disk cache does not track callees: after
+# regenerating _unrolled.py, clear the cache (as for every caller of those loops).
+@numba.njit(**_NJIT)
+def _cross_rows_d1(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_d1(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_d1(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
         )
-    return SetStats(H, M, G, LR, E, BIG, n, d, floor)
+    return bad
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_d2(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_d2(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_d2(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_d3(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_d3(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_d3(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_d4(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_d4(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_d4(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_d5(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_d5(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_d5(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_d6(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_d6(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_d6(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_d7(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_d7(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_d7(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_d8(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_d8(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_d8(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_d9(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_d9(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_d9(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+@numba.njit(**_NJIT)
+def _cross_rows_generic(points, offsets, diag_add, whiten, floor, y, ny, out):
+    H, M, E, det, pinv, n = _new_set_arrays(points, offsets, diag_add, whiten)
+    _unrolled.diag_generic(H, M, n, det, pinv, floor)
+    G, LR, BIG, SP, bad = _new_set_factors(H, M, E, det, pinv, n, floor)
+    if bad < 0:
+        Hy, My, Gy, LRy, Ey, By, SPy = y
+        _unrolled.rows_generic(
+            H, M, G, LR, E, BIG, SP, Hy, My, Gy, LRy, Ey, By, SPy, ny, 0, n, False, out, 0, floor
+        )
+    return bad
+
+
+_CROSS_ROWS = {
+    1: _cross_rows_d1,
+    2: _cross_rows_d2,
+    3: _cross_rows_d3,
+    4: _cross_rows_d4,
+    5: _cross_rows_d5,
+    6: _cross_rows_d6,
+    7: _cross_rows_d7,
+    8: _cross_rows_d8,
+    9: _cross_rows_d9,
+}
+
+
+def cross_rows(points, offsets, sy, *, name="X", sample_ids=None):
+    """Float64 ``K(X, Y)`` of packed sets ``X`` against prepared ``sy`` (serial, one call).
+
+    Bitwise equal to ``gram(prepare_stats(*set_moments(X), sy.diag_add), sy)``, and raises
+    the same ``ValueError`` naming the sample.
+    """
+    if points.shape[1] != sy.d or sy.diag_add is None:
+        raise ValueError("Statistics prepared for different dimensions or hyperparameters.")
+    n = offsets.shape[0] - 1
+    out = np.empty((n, sy.n))
+    if n == 0 or sy.n == 0:
+        return out
+    whiten = sy.floor == 1.0
+    # Contiguous inputs: one compiled signature (ContactSets' arrays already are).
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    offsets = np.ascontiguousarray(offsets, dtype=np.int64)
+    func = _CROSS_ROWS.get(sy.d, _cross_rows_generic)
+    bad = func(points, offsets, sy.diag_add, whiten, sy.floor, sy.arrays(), sy.n, out)
+    if bad >= 0:
+        _raise_not_positive_definite(
+            name, bad if sample_ids is None else int(sample_ids[bad]), sy.d
+        )
+    return out
 
 
 def _symmetric_row_splits(n, n_tasks):
