@@ -10,7 +10,8 @@ from sklearn.utils._param_validation import Interval
 from sklearn.utils.validation import check_is_fitted
 
 from .._contact_sets import check_contact_sets
-from ._base import COMMON_CONSTRAINTS, SIGMA0_CONSTRAINTS, _SetKernelBase
+from ._base import _TEMPORARIES, COMMON_CONSTRAINTS, SIGMA0_CONSTRAINTS, _SetKernelBase
+from ._blocks import rows_per_block
 from ._engine import PARALLEL_MIN_PAIRS, cross_rows, gram, prepare_stats
 from ._gaussian import set_moments
 
@@ -209,8 +210,10 @@ class BhattacharyyaKernel(_SetKernelBase):
     def _kernel_matrix(self, X, symmetric):
         # A few new sets against the training sets (online prediction): one compiled call
         # for their statistics and rows, bitwise the values of the general path below
-        # (which would also run serially and in one block at this size).
-        if not symmetric and len(X) * len(self.X_fit_) < PARALLEL_MIN_PAIRS:
+        # (which also runs serially and in one block at this size).
+        n_x, n_t = len(X), len(self.X_fit_)
+        one_block = rows_per_block(_TEMPORARIES * 8 * n_t, n_x) >= n_x  # (working_memory)
+        if not symmetric and n_x * n_t < PARALLEL_MIN_PAIRS and one_block:
             dtype = self._output_dtype()
             if not (self._cache_enabled() and X.source == self.X_fit_.source):
                 K = cross_rows(X.points, X.offsets, self._prepared_fit(), name="X")

@@ -97,13 +97,18 @@ def lean_fold_fits(rest, kind, candidate_params, Z, y, folds):
     if not (y.ndim == 1 and y.dtype.kind in "biu"):
         return None  # other label types go through scikit-learn's target checks
     models = []
+    distinct = {}  # candidates with the same classifier parameters share one (read-only) model
     for params in candidate_params:
         if klr_name is not None:
             prefix = klr_name + "__"
             if any(not k.startswith(prefix) for k in params):
                 return None  # a scaler parameter is searched
             params = {k[len(prefix) :]: v for k, v in params.items()}
-        model = clone(klr).set_params(**clone(params, safe=False))
+        key = tuple((k, type(v).__qualname__, repr(v)) for k, v in sorted(params.items()))
+        if key in distinct:
+            models.append(distinct[key])
+            continue
+        model = distinct[key] = clone(klr).set_params(**clone(params, safe=False))
         if model.kernel != expected or model.class_weight is not None or model.warm_start:
             return None
         try:

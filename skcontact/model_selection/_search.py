@@ -66,10 +66,11 @@ def _shared_first_step_search(estimator, X, y, candidates, inner, groups):
     Returns ``(best_index, best_params, best_score)``, or ``None`` when the shortcut does not
     apply (then the caller runs ``GridSearchCV``).
     """
-    if _first_step_settings(estimator, candidates) is None:
+    settings = _first_step_settings(estimator, candidates)
+    if settings is None:
         return None  # before splitting: GridSearchCV then gives the splitter the real X
     folds = list(inner.split(np.zeros((len(y), 1)), y, groups))
-    result = _shared_first_step_scores(estimator, X, y, candidates, folds)
+    result = _shared_first_step_scores(estimator, X, y, candidates, folds, settings=settings)
     if result is None:
         return None
     means = np.average(result.scores, axis=1)
@@ -102,7 +103,9 @@ class _FoldScores:
         self.fit_errors = fit_errors
 
 
-def _shared_first_step_scores(estimator, X, y, candidates, folds, *, n_jobs=None, error_score=None):
+def _shared_first_step_scores(
+    estimator, X, y, candidates, folds, *, n_jobs=None, error_score=None, settings=None
+):
     """Inner cross-validation scores of every candidate with a shared first step.
 
     ``folds`` is a list of ``(train, test)`` index arrays into ``X``. Returns a
@@ -114,8 +117,10 @@ def _shared_first_step_scores(estimator, X, y, candidates, folds, *, n_jobs=None
     learning curve's rule) a NaN score and a ``FitFailedWarning`` per failure; ``"raise"``
     re-raises; a number is ``GridSearchCV``'s rule: that score, the fit's traceback in
     ``fit_errors`` for the caller to report, and a ``UserWarning`` for a failed score.
+    ``settings`` is :func:`_first_step_settings`'s result where the caller has it.
     """
-    settings = _first_step_settings(estimator, candidates)
+    if settings is None:
+        settings = _first_step_settings(estimator, candidates)
     if settings is None:
         return None
     steps, step_keys = settings
