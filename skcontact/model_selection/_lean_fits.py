@@ -16,8 +16,6 @@ Served ``rest`` steps (anything else returns ``None`` and takes the regular path
   default ``StandardScaler()`` (the bag-of-features baseline).
 """
 
-import threading
-
 import numpy as np
 from sklearn.base import clone
 from sklearn.pipeline import Pipeline
@@ -196,48 +194,41 @@ def _accuracy(classes, coef, intercept, K_test, y_test):
 class _PairwiseFits:
     """Fit on ``Z[c][train][:, train]``, score on ``Z[c][test][:, train]``.
 
-    For binary labels, all folds of a candidate are fitted by one compiled call
-    (:func:`~skcontact.linear_model._newton._newton_folds`) the first time one of them is
-    asked for; the rare fold that needs more (a shifted indefinite Gram, an error to raise)
-    is fitted again through ``KernelLogisticRegression``'s own code.
+    For binary labels a fold is fitted by one compiled call
+    (:func:`~skcontact.linear_model._newton._newton_folds`: slicing, symmetrising and the
+    Newton solve, without the GIL); the rare fold that needs more (a shifted indefinite Gram,
+    an error to raise) is fitted again through ``KernelLogisticRegression``'s own code.
     """
 
     def __init__(self, models, Z, folds):
         self.models, self.Z, self.folds = models, Z, folds
-        self._compiled = {}
-        self._lock = threading.Lock()
 
     def _block(self, c, f):
         tr = self.folds.train[f]
         return self.Z[c][tr[:, None], tr]
 
-    def _all_folds(self, c):
-        with self._lock:
-            out = self._compiled.get(c)
-            if out is None:
-                model = self.models[c]
-                out = _newton_folds(
-                    self.Z[c],
-                    self.folds.train_rows,
-                    self.folds.n_train,
-                    self.folds.y_pm,
-                    float(model.C),
-                    bool(model.fit_intercept),
-                    float(model.tol),
-                    int(model.max_iter),
-                    _CHORD_START,
-                )
-                self._compiled[c] = out
-        return out
+    def _compiled_fit(self, c, f):
+        model = self.models[c]
+        theta, b, n_iter, status = _newton_folds(
+            self.Z[c],
+            self.folds.train_rows[f : f + 1],
+            self.folds.n_train[f : f + 1],
+            self.folds.y_pm[f : f + 1],
+            float(model.C),
+            bool(model.fit_intercept),
+            float(model.tol),
+            int(model.max_iter),
+            _CHORD_START,
+        )
+        return theta[0], b[0], int(n_iter[0]), int(status[0])
 
     def fit(self, c, f):
         if not self.folds.binary:
             return _fit_dual(self.models[c], self._block(c, f), self.folds, f)
-        theta, b, n_iter, status = self._all_folds(c)
+        theta, b, n_iter, code = self._compiled_fit(c, f)
         n = int(self.folds.n_train[f])
-        code = int(status[f])
-        coef = theta[f, :n].reshape(1, n).copy()
-        intercept = b[f : f + 1].copy()
+        coef = theta[:n].reshape(1, n).copy()
+        intercept = np.array([b])
         if (
             code < 0
             or _STATUS[code] == "not_pd"
@@ -248,7 +239,7 @@ class _PairwiseFits:
             return _fit_dual(self.models[c], self._block(c, f), self.folds, f)
         model = self.models[c]
         KernelLogisticRegression._warn_status(
-            _STATUS[code], int(n_iter[f]), int(model.max_iter), float(model.tol)
+            _STATUS[code], n_iter, int(model.max_iter), float(model.tol)
         )
         return self.folds.labels[f][0], coef, intercept
 
