@@ -64,6 +64,10 @@ _GAMMA = {
 _C = {"kernel": (10.0, 1000.0), "summary": (1.0, 10.0, 100.0)}
 #: Tolerance of the selection rule in binomial standard errors of the best mean score.
 _SE_FACTOR = 1.0
+#: ``n_repeats="auto"``: ceil(_REPEAT_SETS / n) repeats of the inner folds, at most
+#: _MAX_REPEATS (5 at 30 sets, 2 at 100, 1 from 150 on).
+_REPEAT_SETS = 150
+_MAX_REPEATS = 5
 #: Contact spread used when no set has two contacts to measure it from (metres).
 _DEFAULT_SPREAD = 0.02
 
@@ -259,14 +263,23 @@ def _product_scores(X, y, candidates, folds, n_jobs=None):
 
 
 def _select(params, means, n_samples):
-    """Index of the selected candidate: the simplest representation within one standard error.
+    """Index of the selected candidate: the most preferred one within one standard error.
 
     The best mean score ``p`` over all candidates has a binomial standard error
-    ``sqrt(p (1 - p) / n_samples)`` (each set is scored once across the inner test folds).
-    The first representation in :data:`_REPRESENTATIONS` order whose best mean is within one
-    standard error of ``p`` is selected, with its best frame and hyperparameters (first
-    best in grid order): on small training sets the inner scores of a richer
-    representation are too noisy to prefer it for a smaller gain.
+    ``sqrt(p (1 - p) / n_samples)`` (each set is scored once per repeat of the inner
+    folds). Among the candidates whose mean is within one standard error of ``p``, the one
+    selected is the first by
+
+    1. frame: any frame from the metadata (or a ``ContactFrameAligner``) before the
+       contacts as given (``"given"``), when the search has both;
+    2. representation, in :data:`_REPRESENTATIONS` order (simplest first);
+    3. the higher mean score;
+    4. the first in grid order.
+
+    On small training sets the inner scores are too noisy to prefer a richer
+    representation, or the raw frame over an interaction frame, for a smaller gain: with
+    30 sets the world frame of a stacking scene can win the inner search by chance and
+    lose 20 points on new scenes.
     """
     finite = np.where(np.isnan(means), -np.inf, means)
     best = int(np.argmax(finite))
@@ -274,13 +287,20 @@ def _select(params, means, n_samples):
         return best
     p = float(np.clip(finite[best], 0.0, 1.0))
     tolerance = _SE_FACTOR * np.sqrt(p * (1.0 - p) / n_samples)
-    reps = np.array([q["representation"] for q in params])
-    for rep in _REPRESENTATIONS:
-        mine = np.where(reps == rep, finite, -np.inf)
-        i = int(np.argmax(mine))
-        if reps[i] == rep and mine[i] >= finite[best] - tolerance:
-            return i
-    return best
+    rank = {rep: r for r, rep in enumerate(_REPRESENTATIONS)}
+    frames_differ = len({_frame_key(q["frame"]) for q in params}) > 1
+    within = np.flatnonzero(finite >= finite[best] - tolerance)
+
+    def preference(i):
+        given = frames_differ and _frame_key(params[i]["frame"]) == "given"
+        return (given, rank[params[i]["representation"]], -finite[i], i)
+
+    return int(min(within, key=preference))
+
+
+def _frame_key(frame):
+    """A hashable name of a frame candidate (an aligner by identity)."""
+    return frame if isinstance(frame, str) else ("aligner", id(frame))
 
 
 def _duplicate_groups(X):
@@ -490,6 +510,13 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         search: the first representation and frame are fitted at the middle value of each
         grid, with a warning (``best_score_`` is NaN, ``cv_results_`` empty, ``search_``
         None).
+    n_repeats : "auto" or int, default="auto"
+        Repeats of the inner folds in the exhaustive search with an int ``cv`` (repeat ``r``
+        shuffles with ``random_state + r``; the scores are averaged over all folds of all
+        repeats). ``"auto"``: ``ceil(150 / n)`` repeats, at most 5 (5 at 30 training sets,
+        2 at 100, 1 from 150 on): on a small set the accuracy of one split is coarse and
+        depends on the split, and repeats are cheap there. ``search="halving"``, a custom
+        ``scoring`` and a splitter ``cv`` use one pass of the folds.
     scoring : str or callable, default=None
         Selection score (None: accuracy, with the one-standard-error rule of the Notes; any
         other score selects the best mean, as ``GridSearchCV``).
@@ -558,11 +585,15 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
 
     **Selection rule** of the exhaustive search with accuracy scoring (``search="halving"``
     and a custom ``scoring`` take the best mean, as scikit-learn's searches do). With ``p``
-    the best mean inner score and ``n`` the number of training sets, the first
-    representation in the order above whose best mean is at least
-    ``p - sqrt(p (1 - p) / n)`` (one binomial standard error) is selected, with its best
-    frame and hyperparameters (ties: the first in ``cv_results_`` order). A richer
-    representation must beat a simpler one by more than the inner-CV noise.
+    the best mean inner score and ``n`` the number of training sets, the candidates whose
+    mean is at least ``p - sqrt(p (1 - p) / n)`` (one binomial standard error) are
+    acceptable, and the one selected is the first by: a frame from the metadata (or an
+    aligner) before the contacts as given, when both are searched; the representation in
+    the order above; the higher mean; the first in ``cv_results_`` order. A richer
+    representation, or the contacts as given over an interaction frame, must beat the
+    alternative by more than the inner-CV noise: the interaction frame is what the
+    paper's kernel is built for (Section 2.2), and with 30 training sets the world frame
+    of a stacking scene wins the inner search by chance often enough to cost points.
 
     **Honest selection.** Only ``X``, ``y`` and the frame metadata named above enter the
     search; the cache shares Gram entries between views of one dataset but never changes a
@@ -589,6 +620,7 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         "search": [StrOptions({"grid", "halving"})],
         "cv": ["cv_object"],
         "scoring": [str, callable, None],
+        "n_repeats": [StrOptions({"auto"}), Interval(numbers.Integral, 1, None, closed="left")],
         "n_jobs": [Interval(numbers.Integral, None, None, closed="neither"), None],
         "random_state": ["random_state"],
     }
@@ -601,6 +633,7 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         param_grid=None,
         search="grid",
         cv=3,
+        n_repeats="auto",
         scoring=None,
         n_jobs=None,
         random_state=None,
@@ -610,6 +643,7 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         self.param_grid = param_grid
         self.search = search
         self.cv = cv
+        self.n_repeats = n_repeats
         self.scoring = scoring
         self.n_jobs = n_jobs
         self.random_state = random_state
@@ -689,10 +723,12 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
             )
         return grids
 
-    def _inner_cv(self, y, groups=None):
+    def _inner_cv(self, y, groups=None, random_state="self"):
         """The inner splitter and the groups to split by (None: plain stratified folds)."""
         if not isinstance(self.cv, numbers.Integral):
             return self.cv, None
+        if isinstance(random_state, str):
+            random_state = self.random_state
         _, counts = np.unique(y, return_counts=True)
         n_splits = int(min(self.cv, counts.min()))
         if groups is not None:
@@ -700,11 +736,30 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
             distinct = min(np.unique(groups[y == c]).size for c in np.unique(y))
             if distinct >= n_splits:
                 splitter = StratifiedGroupKFold(
-                    n_splits=n_splits, shuffle=True, random_state=self.random_state
+                    n_splits=n_splits, shuffle=True, random_state=random_state
                 )
                 return splitter, groups
-        splitter = StratifiedKFold(n_splits=n_splits, shuffle=True, random_state=self.random_state)
+        splitter = StratifiedKFold(n_splits=n_splits, shuffle=True, random_state=random_state)
         return splitter, None
+
+    def _n_repeats(self, n_samples):
+        """Number of repeats of the inner folds of the exhaustive search."""
+        if not isinstance(self.cv, numbers.Integral):
+            return 1
+        if self.n_repeats == "auto":
+            return int(min(_MAX_REPEATS, max(1, np.ceil(_REPEAT_SETS / n_samples))))
+        return int(self.n_repeats)
+
+    def _repeated_folds(self, X, y, inner, groups, all_groups):
+        """The inner folds of every repeat: repeat ``r`` shuffles with ``random_state + r``."""
+        folds = list(inner.split(X, y, groups))
+        rs = self.random_state
+        for r in range(1, self._n_repeats(len(y))):
+            # None shuffles afresh and a RandomState instance advances between repeats
+            seed = (rs + r) % 2**32 if isinstance(rs, numbers.Integral) else rs
+            splitter, split_groups = self._inner_cv(y, all_groups, random_state=seed)
+            folds += list(splitter.split(X, y, split_groups))
+        return folds
 
     # ------------------------------------------------------------------ API
     @_fit_context(prefer_skip_nested_validation=True)
@@ -737,8 +792,8 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         _, counts = np.unique(y, return_counts=True)
         if isinstance(self.cv, numbers.Integral) and counts.min() < 2:
             return self._fit_without_search(X, y, grids[0], counts.min())
-        groups = _duplicate_groups(X) if isinstance(self.cv, numbers.Integral) else None
-        inner, groups = self._inner_cv(y, groups)
+        all_groups = _duplicate_groups(X) if isinstance(self.cv, numbers.Integral) else None
+        inner, groups = self._inner_cv(y, all_groups)
         inner = check_cv(inner, y, classifier=True)
         n_splits = inner.get_n_splits(X, y, groups)
         # HalvingGridSearchCV starts from 2 * n_splits * n_classes sets and needs at least
@@ -746,7 +801,7 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         too_small = len(X) < 3 * 2 * n_splits * counts.size
         if (self.search == "grid" or too_small) and self.scoring is None:
             self.search_ = None
-            folds = list(inner.split(X, y, groups))
+            folds = self._repeated_folds(X, y, inner, groups, all_groups)
             params, scores, fit_times, score_times = self._lean_search(X, y, grids, folds)
             self.cv_results_ = _results_table(params, scores, fit_times, score_times)
             means = self.cv_results_["mean_test_score"]

@@ -278,7 +278,8 @@ def test_contact_input_formats_and_width_mismatch():
         clf.predict([x[:, :3] for x in X])
 
 
-def test_lean_search_scores_equal_a_plain_grid_search():
+@pytest.mark.parametrize("n_repeats", [1, "auto"])
+def test_lean_search_scores_equal_a_plain_grid_search(n_repeats):
     # the exhaustive path aligns each frame once and computes each Gram once; its scores must
     # be bitwise those of GridSearchCV over the candidate pipelines on the same folds
     from skcontact.classifier import _Candidate
@@ -298,12 +299,21 @@ def test_lean_search_scores_equal_a_plain_grid_search():
         "bhattacharyya_count": {"sigma_p": [0.02], "sigma_n": [0.3], "gamma": [8.0], "C": [10.0]},
         "summary": {"gamma": [0.3, 3.0], "C": [1.0]},
     }
-    clf = ContactClassifierCV(param_grid=grid, random_state=0).fit(X, y)
+    clf = ContactClassifierCV(param_grid=grid, n_repeats=n_repeats, random_state=0).fit(X, y)
     assert clf.search_ is None and clf.frames_ == ["given", "axis"]
-    folds = list(StratifiedKFold(3, shuffle=True, random_state=0).split(X, y))
+    # "auto" on 30 sets: 5 repeats, repeat r shuffled with random_state + r
+    repeats = 1 if n_repeats == 1 else 5
+    folds = [
+        split
+        for r in range(repeats)
+        for split in StratifiedKFold(3, shuffle=True, random_state=r).split(X, y)
+    ]
     gs = GridSearchCV(_Candidate(), clf._grids(X, clf.frames_), cv=folds).fit(X, y)
     assert clf.cv_results_["params"] == gs.cv_results_["params"]
-    for key in ("split0_test_score", "split1_test_score", "split2_test_score"):
+    assert f"split{3 * repeats - 1}_test_score" in clf.cv_results_
+    assert f"split{3 * repeats}_test_score" not in clf.cv_results_
+    for k in range(3 * repeats):
+        key = f"split{k}_test_score"
         np.testing.assert_array_equal(clf.cv_results_[key], gs.cv_results_[key])
     for key in ("mean_test_score", "std_test_score", "rank_test_score"):
         np.testing.assert_array_equal(clf.cv_results_[key], gs.cv_results_[key])
