@@ -235,6 +235,8 @@ def test_clone_pickle_grid_search_and_learning_curve():
         ({"param_grid": {"summary": {"C": [1.0], "beta": [2]}}}, "unknown keys"),
         ({"param_grid": {"nel": {}}}, "are not representations"),
         ({"cv": "five"}, "cv"),
+        ({"n_repeats": 0}, "n_repeats"),
+        ({"n_repeats": "many"}, "n_repeats"),
     ],
 )
 def test_rejects_bad_parameters(params, match):
@@ -337,6 +339,66 @@ def test_selection_prefers_the_simplest_representation_within_one_standard_error
     assert _select(params, np.array([0.85, 0.86, 0.9]), 100) == 2
     # NaN scores (failed fits) never win
     assert _select(params, np.array([np.nan, 0.5, 0.4]), 100) == 1
+
+
+def _select_reference(params, means, n):
+    """The selection rule spelled out loop by loop, for a brute-force comparison."""
+    order = ["bhattacharyya", "bhattacharyya_moments", "bhattacharyya_count", "summary"]
+    ok = [i for i, m in enumerate(means) if not np.isnan(m)]
+    if not ok:
+        return 0
+    p = max(means[i] for i in ok)
+    tol = np.sqrt(p * (1 - p) / n)
+    frame_classes = [[False], [True]]  # metadata frames first, then "given"
+    if len({q["frame"] for q in params}) == 1:
+        frame_classes = [[False, True]]
+    for given in frame_classes:
+        for rep in order:
+            pool = [
+                i
+                for i in ok
+                if means[i] >= p - tol
+                and params[i]["representation"] == rep
+                and (params[i]["frame"] == "given") in given
+            ]
+            if pool:
+                top = max(means[i] for i in pool)
+                return next(i for i in pool if means[i] == top)
+    raise AssertionError("the best candidate is always acceptable")
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_selection_rule_matches_a_brute_force_reference(seed):
+    from skcontact.classifier import _select
+
+    rng = np.random.default_rng(seed)
+    reps = ["bhattacharyya", "bhattacharyya_moments", "bhattacharyya_count", "summary"]
+    frames = [["given"], ["given", "axis"], ["object", "full", "given"]][seed % 3]
+    params = [
+        {"frame": str(rng.choice(frames)), "representation": str(rng.choice(reps)), "C": c}
+        for c in range(int(rng.integers(1, 30)))
+    ]
+    n = int(rng.choice([10, 30, 100, 300]))
+    # scores on a 1/n grid (accuracies of n sets): many ties, as in a real search
+    means = rng.integers(int(0.5 * n), n + 1, size=len(params)) / n
+    means[rng.random(len(params)) < 0.1] = np.nan
+    assert _select(params, means, n) == _select_reference(params, means, n)
+
+
+def test_selection_prefers_a_metadata_frame_over_the_contacts_as_given():
+    from skcontact.classifier import _select
+
+    params = [
+        {"frame": "given", "representation": "bhattacharyya", "C": 10.0},
+        {"frame": "axis", "representation": "bhattacharyya", "C": 10.0},
+        {"frame": "axis", "representation": "summary", "C": 10.0},
+    ]
+    # 30 sets, best 0.9: standard error 0.055; the interaction frame (0.86) is within it,
+    # even though its richer representation scores higher there
+    assert _select(params, np.array([0.9, 0.83, 0.86]), 30) == 2
+    assert _select(params, np.array([0.9, 0.86, 0.86]), 30) == 1
+    # 0.8 is not within it: the contacts as given win
+    assert _select(params, np.array([0.9, 0.8, 0.8]), 30) == 0
 
 
 def test_copies_of_a_set_stay_on_one_side_of_every_inner_split():
