@@ -14,7 +14,7 @@ Methods:
 
 * ``Recommended``: :class:`skcontact.ContactClassifierCV` with its defaults; it chooses the
   representation, the frame (from the metadata) and the hyperparameters by its own inner
-  3-fold CV on each drawn training set;
+  3-fold CV on each drawn training set (repeated 5 times at 30 sets, twice at 100);
 * ``SVM summary``: :class:`skcontact.ContactSummaryFeatures`, ``StandardScaler`` and an RBF
   ``SVC``, C in {0.3, ..., 100} x gamma in {0.003, ..., 0.3}, in the dataset's paper frame
   (grasping: palm; lifting: object; stacking: interaction frame);
