@@ -420,12 +420,20 @@ def test_copies_of_a_set_stay_on_one_side_of_every_inner_split():
     assert _duplicate_groups(twins) is None
     grid = {"bhattacharyya": {"sigma_p": [0.005, 0.05], "sigma_n": [0.3], "C": [10.0]}}
     clf = ContactClassifierCV(["bhattacharyya"], param_grid=grid, random_state=0).fit(X, y[idx])
-    splitter = StratifiedGroupKFold(3, shuffle=True, random_state=0)
-    folds = list(splitter.split(np.zeros(36), y[idx], groups))
+    # 36 sets: n_repeats="auto" gives 5 repeats, each grouped, repeat r with random_state r
+    folds = [
+        split
+        for r in range(5)
+        for split in StratifiedGroupKFold(3, shuffle=True, random_state=r).split(
+            np.zeros(36), y[idx], groups
+        )
+    ]
     for tr, te in folds:
         assert not set(idx[tr]) & set(idx[te])
     gs = GridSearchCV(_Candidate(), clf._grids(X, clf.frames_), cv=folds).fit(X, y[idx])
-    for key in ("split0_test_score", "split1_test_score", "split2_test_score"):
+    assert "split15_test_score" not in clf.cv_results_
+    for k in range(15):
+        key = f"split{k}_test_score"
         np.testing.assert_array_equal(clf.cv_results_[key], gs.cv_results_[key])
 
 
