@@ -83,10 +83,10 @@ def _dataset(name, n, seed):
     return data.contacts, data.contacts, frame, data.target
 
 
-def _methods(frame, seed):
+def _methods(frame, seed, n_repeats="auto"):
     head = [] if frame is None else [frame]
     return {
-        "Recommended": (ContactClassifierCV(random_state=seed), None),
+        "Recommended": (ContactClassifierCV(n_repeats=n_repeats, random_state=seed), None),
         "SVM summary": (
             make_pipeline(*head, ContactSummaryFeatures(), StandardScaler(), SVC()),
             SVM_GRID,
@@ -109,7 +109,7 @@ def _run(name, args):
     )
     cv = StratifiedKFold(args.folds, shuffle=True, random_state=args.seed)
     results = {}
-    for method, (est, grid) in _methods(frame, args.seed).items():
+    for method, (est, grid) in _methods(frame, args.seed, args.n_repeats).items():
         start = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -132,7 +132,8 @@ def _run(name, args):
     start = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        rec = ContactClassifierCV(random_state=args.seed).fit(X_rec[idx], y[idx])
+        rec = ContactClassifierCV(n_repeats=args.n_repeats, random_state=args.seed)
+        rec.fit(X_rec[idx], y[idx])
     fit_time = time.perf_counter() - start
     _table(name, results, sizes, fit_time, rec)
     return results
@@ -172,6 +173,12 @@ def main():
     parser.add_argument("--folds", type=int, default=5)
     parser.add_argument("--resamples", type=int, default=25)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--n-repeats",
+        type=lambda v: v if v == "auto" else int(v),
+        default="auto",
+        help="ContactClassifierCV's n_repeats (an ablation: 1 is one pass of the inner folds)",
+    )
     args = parser.parse_args()
     if args.quick:
         args.sizes, args.folds, args.resamples = [30, 100], 3, 1
