@@ -724,7 +724,10 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         return grids
 
     def _inner_cv(self, y, groups=None, random_state="self"):
-        """The inner splitter and the groups to split by (None: plain stratified folds)."""
+        """The inner splitter and the groups to split by (None: plain stratified folds).
+
+        ``random_state`` shuffles the folds; ``"self"`` takes ``self.random_state``.
+        """
         if not isinstance(self.cv, numbers.Integral):
             return self.cv, None
         if isinstance(random_state, str):
