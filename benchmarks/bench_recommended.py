@@ -26,6 +26,25 @@ The baselines' grids are searched by the protocol's inner 3-fold CV. Paired diff
 are over test samples only. ``fit (s)`` is the wall time of one ``Recommended`` fit on the
 largest size (one BLAS thread, serial search).
 
+Measured (``--folds 3 --resamples 5``, seeds 0 and 1, 2 shared cores; paired differences
+in points, standard errors over test samples only, so training-draw noise is understated)::
+
+    Rec - SVM summary        30            100           300
+    grasping  seed 0    +2.7 ± 1.0    +0.1 ± 0.9    +0.7 ± 0.9
+              seed 1    +1.3 ± 1.1    -2.0 ± 1.0    +0.5 ± 0.8   (before: -1.3 ± 1.0)
+    lifting   seed 0    +1.1 ± 0.6    +0.0 ± 0.4    +0.7 ± 0.4
+              seed 1    +0.2 ± 0.5    -0.4 ± 0.4    +1.4 ± 0.6
+    stacking  seed 0   +11.8 ± 1.3    +7.6 ± 1.1    +5.4 ± 1.1
+              seed 1   +17.6 ± 1.5    +6.2 ± 1.1    +4.5 ± 1.2
+    Rec - Bhat: -0.4 ± 0.6 (stacking 30, seed 0) is the lowest; before the frame preference
+    and the repeated inner folds it was -2.4 ± 0.7 there (-1.5 ± 0.6 at 100).
+
+One fit on 300 sets: 1.1-2.4 s unloaded (up to 7.7 s with other jobs on the machine).
+The miss at grasping 100 (seed 1) is selection, not strength: over 12 drawn sets there, the
+best-by-inner-CV candidate of the moments product or of the summary features scores 0.4
+points below the SVM, the Bhattacharyya kernel's 2.0 below, and its inner score is the
+most optimistic (83.5 inner vs 80.0 on test), so the search picks it.
+
 Run::
 
     python benchmarks/bench_recommended.py                       # 5 folds, 25 resamples (hours)
