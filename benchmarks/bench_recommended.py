@@ -14,7 +14,7 @@ Methods:
 
 * ``Recommended``: :class:`skcontact.ContactClassifierCV` with its defaults; it chooses the
   representation, the frame (from the metadata) and the hyperparameters by its own inner
-  3-fold CV on each drawn training set;
+  3-fold CV on each drawn training set (repeated 5 times at 30 sets, twice at 100);
 * ``SVM summary``: :class:`skcontact.ContactSummaryFeatures`, ``StandardScaler`` and an RBF
   ``SVC``, C in {0.3, ..., 100} x gamma in {0.003, ..., 0.3}, in the dataset's paper frame
   (grasping: palm; lifting: object; stacking: interaction frame);
@@ -25,6 +25,25 @@ The baselines' grids are searched by the protocol's inner 3-fold CV. Paired diff
 ``SVM summary`` are over the same test samples and drawn training sets; their standard errors
 are over test samples only. ``fit (s)`` is the wall time of one ``Recommended`` fit on the
 largest size (one BLAS thread, serial search).
+
+Measured (``--folds 3 --resamples 5``, seeds 0 and 1, 2 shared cores; paired differences
+in points, standard errors over test samples only, so training-draw noise is understated)::
+
+    Rec - SVM summary        30            100           300
+    grasping  seed 0    +2.7 ± 1.0    +0.1 ± 0.9    +0.7 ± 0.9
+              seed 1    +1.3 ± 1.1    -2.0 ± 1.0    +0.5 ± 0.8   (before: -1.3 ± 1.0)
+    lifting   seed 0    +1.1 ± 0.6    +0.0 ± 0.4    +0.7 ± 0.4
+              seed 1    +0.2 ± 0.5    -0.4 ± 0.4    +1.4 ± 0.6
+    stacking  seed 0   +11.8 ± 1.3    +7.6 ± 1.1    +5.4 ± 1.1
+              seed 1   +17.6 ± 1.5    +6.2 ± 1.1    +4.5 ± 1.2
+    Rec - Bhat: -0.4 ± 0.6 (stacking 30, seed 0) is the lowest; before the frame preference
+    and the repeated inner folds it was -2.4 ± 0.7 there (-1.5 ± 0.6 at 100).
+
+One fit on 300 sets: 1.1-2.4 s unloaded (up to 7.7 s with other jobs on the machine).
+The miss at grasping 100 (seed 1) is selection, not strength: over 12 drawn sets there, the
+best-by-inner-CV candidate of the moments product or of the summary features scores 0.4
+points below the SVM, the Bhattacharyya kernel's 2.0 below, and its inner score is the
+most optimistic (83.5 inner vs 80.0 on test), so the search picks it.
 
 Run::
 
@@ -83,10 +102,10 @@ def _dataset(name, n, seed):
     return data.contacts, data.contacts, frame, data.target
 
 
-def _methods(frame, seed):
+def _methods(frame, seed, n_repeats="auto"):
     head = [] if frame is None else [frame]
     return {
-        "Recommended": (ContactClassifierCV(random_state=seed), None),
+        "Recommended": (ContactClassifierCV(n_repeats=n_repeats, random_state=seed), None),
         "SVM summary": (
             make_pipeline(*head, ContactSummaryFeatures(), StandardScaler(), SVC()),
             SVM_GRID,
@@ -109,7 +128,7 @@ def _run(name, args):
     )
     cv = StratifiedKFold(args.folds, shuffle=True, random_state=args.seed)
     results = {}
-    for method, (est, grid) in _methods(frame, args.seed).items():
+    for method, (est, grid) in _methods(frame, args.seed, args.n_repeats).items():
         start = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -132,7 +151,8 @@ def _run(name, args):
     start = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        rec = ContactClassifierCV(random_state=args.seed).fit(X_rec[idx], y[idx])
+        rec = ContactClassifierCV(n_repeats=args.n_repeats, random_state=args.seed)
+        rec.fit(X_rec[idx], y[idx])
     fit_time = time.perf_counter() - start
     _table(name, results, sizes, fit_time, rec)
     return results
@@ -172,6 +192,12 @@ def main():
     parser.add_argument("--folds", type=int, default=5)
     parser.add_argument("--resamples", type=int, default=25)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--n-repeats",
+        type=lambda v: v if v == "auto" else int(v),
+        default="auto",
+        help="ContactClassifierCV's n_repeats (an ablation: 1 is one pass of the inner folds)",
+    )
     args = parser.parse_args()
     if args.quick:
         args.sizes, args.folds, args.resamples = [30, 100], 3, 1

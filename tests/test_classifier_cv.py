@@ -235,6 +235,8 @@ def test_clone_pickle_grid_search_and_learning_curve():
         ({"param_grid": {"summary": {"C": [1.0], "beta": [2]}}}, "unknown keys"),
         ({"param_grid": {"nel": {}}}, "are not representations"),
         ({"cv": "five"}, "cv"),
+        ({"n_repeats": 0}, "n_repeats"),
+        ({"n_repeats": "many"}, "n_repeats"),
     ],
 )
 def test_rejects_bad_parameters(params, match):
@@ -278,7 +280,8 @@ def test_contact_input_formats_and_width_mismatch():
         clf.predict([x[:, :3] for x in X])
 
 
-def test_lean_search_scores_equal_a_plain_grid_search():
+@pytest.mark.parametrize("n_repeats", [1, "auto"])
+def test_lean_search_scores_equal_a_plain_grid_search(n_repeats):
     # the exhaustive path aligns each frame once and computes each Gram once; its scores must
     # be bitwise those of GridSearchCV over the candidate pipelines on the same folds
     from skcontact.classifier import _Candidate
@@ -298,12 +301,21 @@ def test_lean_search_scores_equal_a_plain_grid_search():
         "bhattacharyya_count": {"sigma_p": [0.02], "sigma_n": [0.3], "gamma": [8.0], "C": [10.0]},
         "summary": {"gamma": [0.3, 3.0], "C": [1.0]},
     }
-    clf = ContactClassifierCV(param_grid=grid, random_state=0).fit(X, y)
+    clf = ContactClassifierCV(param_grid=grid, n_repeats=n_repeats, random_state=0).fit(X, y)
     assert clf.search_ is None and clf.frames_ == ["given", "axis"]
-    folds = list(StratifiedKFold(3, shuffle=True, random_state=0).split(X, y))
+    # "auto" on 30 sets: 5 repeats, repeat r shuffled with random_state + r
+    repeats = 1 if n_repeats == 1 else 5
+    folds = [
+        split
+        for r in range(repeats)
+        for split in StratifiedKFold(3, shuffle=True, random_state=r).split(X, y)
+    ]
     gs = GridSearchCV(_Candidate(), clf._grids(X, clf.frames_), cv=folds).fit(X, y)
     assert clf.cv_results_["params"] == gs.cv_results_["params"]
-    for key in ("split0_test_score", "split1_test_score", "split2_test_score"):
+    assert f"split{3 * repeats - 1}_test_score" in clf.cv_results_
+    assert f"split{3 * repeats}_test_score" not in clf.cv_results_
+    for k in range(3 * repeats):
+        key = f"split{k}_test_score"
         np.testing.assert_array_equal(clf.cv_results_[key], gs.cv_results_[key])
     for key in ("mean_test_score", "std_test_score", "rank_test_score"):
         np.testing.assert_array_equal(clf.cv_results_[key], gs.cv_results_[key])
@@ -329,6 +341,66 @@ def test_selection_prefers_the_simplest_representation_within_one_standard_error
     assert _select(params, np.array([np.nan, 0.5, 0.4]), 100) == 1
 
 
+def _select_reference(params, means, n):
+    """The selection rule spelled out loop by loop, for a brute-force comparison."""
+    order = ["bhattacharyya", "bhattacharyya_moments", "bhattacharyya_count", "summary"]
+    ok = [i for i, m in enumerate(means) if not np.isnan(m)]
+    if not ok:
+        return 0
+    p = max(means[i] for i in ok)
+    tol = np.sqrt(p * (1 - p) / n)
+    frame_classes = [[False], [True]]  # metadata frames first, then "given"
+    if len({q["frame"] for q in params}) == 1:
+        frame_classes = [[False, True]]
+    for given in frame_classes:
+        for rep in order:
+            pool = [
+                i
+                for i in ok
+                if means[i] >= p - tol
+                and params[i]["representation"] == rep
+                and (params[i]["frame"] == "given") in given
+            ]
+            if pool:
+                top = max(means[i] for i in pool)
+                return next(i for i in pool if means[i] == top)
+    raise AssertionError("the best candidate is always acceptable")
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_selection_rule_matches_a_brute_force_reference(seed):
+    from skcontact.classifier import _select
+
+    rng = np.random.default_rng(seed)
+    reps = ["bhattacharyya", "bhattacharyya_moments", "bhattacharyya_count", "summary"]
+    frames = [["given"], ["given", "axis"], ["object", "full", "given"]][seed % 3]
+    params = [
+        {"frame": str(rng.choice(frames)), "representation": str(rng.choice(reps)), "C": c}
+        for c in range(int(rng.integers(1, 30)))
+    ]
+    n = int(rng.choice([10, 30, 100, 300]))
+    # scores on a 1/n grid (accuracies of n sets): many ties, as in a real search
+    means = rng.integers(int(0.5 * n), n + 1, size=len(params)) / n
+    means[rng.random(len(params)) < 0.1] = np.nan
+    assert _select(params, means, n) == _select_reference(params, means, n)
+
+
+def test_selection_prefers_a_metadata_frame_over_the_contacts_as_given():
+    from skcontact.classifier import _select
+
+    params = [
+        {"frame": "given", "representation": "bhattacharyya", "C": 10.0},
+        {"frame": "axis", "representation": "bhattacharyya", "C": 10.0},
+        {"frame": "axis", "representation": "summary", "C": 10.0},
+    ]
+    # 30 sets, best 0.9: standard error 0.055; the interaction frame (0.86) is within it,
+    # even though its richer representation scores higher there
+    assert _select(params, np.array([0.9, 0.83, 0.86]), 30) == 2
+    assert _select(params, np.array([0.9, 0.86, 0.86]), 30) == 1
+    # 0.8 is not within it: the contacts as given win
+    assert _select(params, np.array([0.9, 0.8, 0.8]), 30) == 0
+
+
 def test_copies_of_a_set_stay_on_one_side_of_every_inner_split():
     # training sets drawn with replacement repeat sets; an inner split with a copy on both
     # sides would reward memorisation
@@ -348,12 +420,20 @@ def test_copies_of_a_set_stay_on_one_side_of_every_inner_split():
     assert _duplicate_groups(twins) is None
     grid = {"bhattacharyya": {"sigma_p": [0.005, 0.05], "sigma_n": [0.3], "C": [10.0]}}
     clf = ContactClassifierCV(["bhattacharyya"], param_grid=grid, random_state=0).fit(X, y[idx])
-    splitter = StratifiedGroupKFold(3, shuffle=True, random_state=0)
-    folds = list(splitter.split(np.zeros(36), y[idx], groups))
+    # 36 sets: n_repeats="auto" gives 5 repeats, each grouped, repeat r with random_state r
+    folds = [
+        split
+        for r in range(5)
+        for split in StratifiedGroupKFold(3, shuffle=True, random_state=r).split(
+            np.zeros(36), y[idx], groups
+        )
+    ]
     for tr, te in folds:
         assert not set(idx[tr]) & set(idx[te])
     gs = GridSearchCV(_Candidate(), clf._grids(X, clf.frames_), cv=folds).fit(X, y[idx])
-    for key in ("split0_test_score", "split1_test_score", "split2_test_score"):
+    assert "split15_test_score" not in clf.cv_results_
+    for k in range(15):
+        key = f"split{k}_test_score"
         np.testing.assert_array_equal(clf.cv_results_[key], gs.cv_results_[key])
 
 
