@@ -195,7 +195,10 @@ def _pack_sequence(X, name, n_features):
     for i in pending_empty:
         arrays[i] = np.empty((0, width))
     offsets = np.zeros(len(arrays) + 1, dtype=np.int64)
-    np.cumsum([a.shape[0] for a in arrays], out=offsets[1:])
     # A copy even for one set: the contact sets never share memory with the caller's arrays.
+    if len(arrays) == 1:  # one candidate in a control loop: skip the list conversions
+        offsets[1] = arrays[0].shape[0]
+        return arrays[0].copy(), offsets
+    np.cumsum([a.shape[0] for a in arrays], out=offsets[1:])
     points = np.concatenate(arrays) if arrays else np.empty((0, width))
     return points, offsets

@@ -212,7 +212,8 @@ class BhattacharyyaKernel(_SetKernelBase):
         # for their statistics and rows, bitwise the values of the general path below
         # (which also runs serially and in one block at this size).
         n_x, n_t = len(X), len(self.X_fit_)
-        one_block = rows_per_block(_TEMPORARIES * 8 * n_t, n_x) >= n_x  # (working_memory)
+        # (one row is always one block; more rows: as working_memory allows)
+        one_block = n_x == 1 or rows_per_block(_TEMPORARIES * 8 * n_t, n_x) >= n_x
         if not symmetric and n_x * n_t < PARALLEL_MIN_PAIRS and one_block:
             dtype = self._output_dtype()
             if not (self._cache_enabled() and X.source == self.X_fit_.source):
