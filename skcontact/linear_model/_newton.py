@@ -470,51 +470,37 @@ def newton_binary(K, y, s, C, fit_intercept, tol, max_iter, work, theta0=None, b
 
 
 @njit(cache=True, nogil=True)
-def _newton_folds(G, train, n_train, y, C, fit_intercept, tol, max_iter, chord_start):
-    """Binary fits on the square blocks ``G[train[f, :n_train[f]]][:, same]`` of one Gram.
+def _newton_block(G, rows, y, C, fit_intercept, tol, max_iter, chord_start):
+    """A binary fit on the square block ``G[rows][:, rows]`` of a Gram matrix.
 
-    For every fold ``f`` this is what ``KernelLogisticRegression.fit`` does on that block
-    with unit sample weights (symmetrise, refuse an asymmetric matrix, one Newton solve),
-    without returning to Python between folds: the inner cross-validation of the protocol
-    runs ~10^5 such small fits. ``y[f]`` holds the fold's labels in {-1, +1}.
+    What ``KernelLogisticRegression.fit`` does on that block with unit sample weights
+    (symmetrise, refuse an asymmetric matrix, one Newton solve) in one compiled call: the
+    inner cross-validation of the protocol runs ~10^5 such small fits. ``y`` holds the
+    block's labels in {-1, +1}.
 
-    Returns ``(theta, b, n_iter, status)``; ``status[f]`` is a :data:`_STATUS` index, or -1
+    Returns ``(theta, b, n_iter, status)``; ``status`` is a :data:`_STATUS` index, or -1
     where the block is not symmetric to rounding (the caller then lets ``fit`` raise).
     """
-    n_folds, width = train.shape
-    theta = np.zeros((n_folds, width))
-    b = np.zeros(n_folds)
-    n_iter = np.zeros(n_folds, dtype=np.int64)
-    status = np.zeros(n_folds, dtype=np.int64)
-    tiny = np.finfo(np.float64).tiny
-    for f in range(n_folds):
-        n = n_train[f]
-        rows = train[f, :n]
-        K = np.empty((n, n))
-        for i in range(n):
-            for j in range(n):
-                K[i, j] = G[rows[i], rows[j]]
-        K, asym, scale = _symmetrize(K)
-        if asym > 1e-6 * max(scale, tiny):
-            status[f] = -1
-            continue
-        work = np.empty((n, n))
-        th, bf, it, st, _ = _newton_solve(
-            K,
-            y[f, :n].copy(),
-            np.ones(n),
-            C,
-            fit_intercept,
-            tol,
-            max_iter,
-            work,
-            np.empty(0),
-            0.0,
-            False,
-            chord_start,
-        )
-        theta[f, :n] = th
-        b[f] = bf
-        n_iter[f] = it
-        status[f] = st
+    n = rows.shape[0]
+    K = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            K[i, j] = G[rows[i], rows[j]]
+    K, asym, scale = _symmetrize(K)
+    if asym > 1e-6 * max(scale, np.finfo(np.float64).tiny):
+        return np.zeros(n), 0.0, 0, -1
+    theta, b, n_iter, status, _ = _newton_solve(
+        K,
+        y,
+        np.ones(n),
+        C,
+        fit_intercept,
+        tol,
+        max_iter,
+        np.empty((n, n)),
+        np.empty(0),
+        0.0,
+        False,
+        chord_start,
+    )
     return theta, b, n_iter, status

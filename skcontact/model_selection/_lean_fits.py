@@ -22,7 +22,8 @@ from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 
 from ..linear_model import KernelLogisticRegression
-from ..linear_model._newton import _CHORD_START, _STATUS, _newton_folds
+from ..linear_model._logistic import _is_plain_finite_matrix
+from ..linear_model._newton import _CHORD_START, _STATUS, _newton_block
 
 #: Switch for tests, which compare the lean scores with the regular fits.
 _LEAN_FITS = True
@@ -116,22 +117,12 @@ def lean_fold_fits(rest, kind, candidate_params, Z, y, folds):
             return None  # the regular path reports invalid parameters per fit
         models.append(model)
     for out in {id(v): v for v in Z.values()}.values():
-        if not _plain_finite(out):
+        if not _is_plain_finite_matrix(out):
             return None
     folds = _Folds(folds, y)
     if kind == "pairwise":
         return _PairwiseFits(models, Z, folds)
     return _RowwiseFits(models, Z, folds, scaled)
-
-
-def _plain_finite(Z):
-    return (
-        type(Z) is np.ndarray
-        and Z.dtype == np.float64
-        and Z.ndim == 2
-        and Z.size > 0
-        and bool(np.isfinite(Z).all())
-    )
 
 
 class _Folds:
@@ -144,14 +135,8 @@ class _Folds:
         self.labels = [np.unique(y[tr], return_inverse=True) for tr in self.train]
         self.binary = all(classes.shape[0] == 2 for classes, _ in self.labels)
         if self.binary:
-            # The compiled fold loop's inputs: padded training rows and labels in {-1, +1}.
-            width = max(tr.size for tr in self.train)
-            self.n_train = np.array([tr.size for tr in self.train], dtype=np.int64)
-            self.train_rows = np.zeros((len(folds), width), dtype=np.int64)
-            self.y_pm = np.zeros((len(folds), width))
-            for f, (tr, (_, y_idx)) in enumerate(zip(self.train, self.labels)):
-                self.train_rows[f, : tr.size] = tr
-                self.y_pm[f, : tr.size] = np.where(y_idx == 1, 1.0, -1.0)
+            # The compiled fits' labels in {-1, +1} (the positive class is classes[1]).
+            self.y_pm = [np.where(y_idx == 1, 1.0, -1.0) for _, y_idx in self.labels]
 
     def classes(self, f):
         """Fold ``f``'s classes and training label indices (at least two classes)."""
@@ -195,7 +180,7 @@ class _PairwiseFits:
     """Fit on ``Z[c][train][:, train]``, score on ``Z[c][test][:, train]``.
 
     For binary labels a fold is fitted by one compiled call
-    (:func:`~skcontact.linear_model._newton._newton_folds`: slicing, symmetrising and the
+    (:func:`~skcontact.linear_model._newton._newton_block`: slicing, symmetrising and the
     Newton solve, without the GIL); the rare fold that needs more (a shifted indefinite Gram,
     an error to raise) is fitted again through ``KernelLogisticRegression``'s own code.
     """
@@ -207,27 +192,21 @@ class _PairwiseFits:
         tr = self.folds.train[f]
         return self.Z[c][tr[:, None], tr]
 
-    def _compiled_fit(self, c, f):
+    def fit(self, c, f):
+        if not self.folds.binary:
+            return _fit_dual(self.models[c], self._block(c, f), self.folds, f)
         model = self.models[c]
-        theta, b, n_iter, status = _newton_folds(
+        theta, b, n_iter, code = _newton_block(
             self.Z[c],
-            self.folds.train_rows[f : f + 1],
-            self.folds.n_train[f : f + 1],
-            self.folds.y_pm[f : f + 1],
+            self.folds.train[f],
+            self.folds.y_pm[f],
             float(model.C),
             bool(model.fit_intercept),
             float(model.tol),
             int(model.max_iter),
             _CHORD_START,
         )
-        return theta[0], b[0], int(n_iter[0]), int(status[0])
-
-    def fit(self, c, f):
-        if not self.folds.binary:
-            return _fit_dual(self.models[c], self._block(c, f), self.folds, f)
-        theta, b, n_iter, code = self._compiled_fit(c, f)
-        n = int(self.folds.n_train[f])
-        coef = theta[:n].reshape(1, n).copy()
+        coef = theta.reshape(1, -1)
         intercept = np.array([b])
         if (
             code < 0
@@ -236,8 +215,7 @@ class _PairwiseFits:
         ):
             # Not symmetric, not positive definite or diverged: KLR's code raises or
             # shifts the Gram matrix (and warns) exactly as the regular fit does.
-            return _fit_dual(self.models[c], self._block(c, f), self.folds, f)
-        model = self.models[c]
+            return _fit_dual(model, self._block(c, f), self.folds, f)
         KernelLogisticRegression._warn_status(
             _STATUS[code], n_iter, int(model.max_iter), float(model.tol)
         )
