@@ -209,89 +209,81 @@ def _score_candidates(
         return None
     shape = (len(candidates), len(folds))
     scores, fit_times, score_times = np.empty(shape), np.empty(shape), np.empty(shape)
+    rest_params = [
+        {k[strip:]: v for k, v in cand.items() if not k.startswith(prefix)} for cand in candidates
+    ]
+    kinds = ["pairwise" if feature_kernel is not None else steps[key][1] for key in step_keys]
     tasks = []
     for c, (cand, key) in enumerate(zip(candidates, step_keys)):
-        rparams = {k[strip:]: v for k, v in cand.items() if not k.startswith(prefix)}
-        Z, seconds = outputs[key]
-        kind = "pairwise" if feature_kernel is not None else steps[key][1]
-        share = seconds / (step_keys.count(key) * len(folds))
-        for f, (tr, te) in enumerate(folds):
-            tasks.append((c, f, cand, rparams, Z, kind, tr, te, share))
+        share = outputs[key][1] / (step_keys.count(key) * len(folds))
+        tasks += [(c, f, cand, share) for f in range(len(folds))]
     lean = None
     if plain_accuracy:
-        kinds = {task[5] for task in tasks}
         lean = lean_fold_fits(
             rest,
-            kinds.pop() if len(kinds) == 1 else None,
-            [{k[strip:]: v for k, v in c.items() if not k.startswith(prefix)} for c in candidates],
+            kinds[0] if len(set(kinds)) == 1 else None,
+            rest_params,
             {c: outputs[key][0] for c, key in enumerate(step_keys)},
             y,
             folds,
         )
 
-    def run(task):
-        c, f, cand, rparams, Z, kind, tr, te, share = task
-        if lean is not None:
-            return _run_lean(lean, task, error_score)
-        model = clone(rest).set_params(**clone(rparams, safe=False))
-        start = time.perf_counter()
-        if kind == "pairwise":
+    def regular_fit(c, f):
+        model = clone(rest).set_params(**clone(rest_params[c], safe=False))
+        Z, (tr, te) = outputs[step_keys[c]][0], folds[f]
+        if kinds[c] == "pairwise":
             Z_tr, Z_te = Z[np.ix_(tr, tr)], Z[np.ix_(te, tr)]
         else:
             Z_tr, Z_te = _safe_indexing(Z, tr), _safe_indexing(Z, te)
-        try:
-            model.fit(Z_tr, y[tr])
-        except Exception as exc:
-            if error_score == "raise":
-                raise
-            if error_score is None:
-                _warn_failed(cand, exc)
-            score = np.nan if error_score is None else error_score
-            return c, f, score, time.perf_counter() - start + share, 0.0, format_exc()
-        fitted = time.perf_counter()
-        try:
-            if plain_accuracy:
-                # What ClassifierMixin.score (accuracy_score) returns, without its checks.
-                score = float(np.average(model.predict(Z_te) == y[te]))
-            else:
-                score = model.score(Z_te, y[te])
-        except Exception as exc:
-            if error_score == "raise":
-                raise
-            score = _failed_score(cand, exc, error_score)
-        done = time.perf_counter()
-        return c, f, score, fitted - start + share, done - fitted, None
+        model.fit(Z_tr, y[tr])
+        return model, Z_te
+
+    def regular_score(fitted, c, f):
+        model, Z_te = fitted
+        te = folds[f][1]
+        if plain_accuracy:
+            # What ClassifierMixin.score (accuracy_score) returns, without its checks.
+            return float(np.average(model.predict(Z_te) == y[te]))
+        return model.score(Z_te, y[te])
+
+    fit, score = (lean.fit, lean.score) if lean is not None else (regular_fit, regular_score)
+
+    def run(task):
+        return _fit_and_score(fit, score, *task, error_score)
 
     with _one_blas_thread_below(folds, _SINGLE_THREAD_BLAS_BELOW):
         results = _run_fit_tasks(run, tasks, n_jobs, folds)
     fit_errors = [[None] * len(folds) for _ in candidates]
-    for c, f, score, fit_time, score_time, error in results:
-        scores[c, f], fit_times[c, f], score_times[c, f] = score, fit_time, score_time
+    for c, f, value, fit_time, score_time, error in results:
+        scores[c, f], fit_times[c, f], score_times[c, f] = value, fit_time, score_time
         fit_errors[c][f] = error
     return _FoldScores(scores, fit_times, score_times, fit_errors)
 
 
-def _run_lean(lean, task, error_score):
-    """One task of :func:`_score_candidates` on the lean fits (same results, same errors)."""
-    c, f, cand, _, _, _, _, _, share = task
+def _fit_and_score(fit, score, c, f, cand, share, error_score):
+    """One (candidate, fold) of :func:`_score_candidates`: its score, times and any traceback.
+
+    ``fit(c, f)`` returns what ``score(fitted, c, f)`` needs; a failure of either follows
+    ``error_score`` (see :func:`_shared_first_step_scores`).
+    """
     start = time.perf_counter()
     try:
-        fitted = lean.fit(c, f)
+        fitted = fit(c, f)
     except Exception as exc:
         if error_score == "raise":
             raise
         if error_score is None:
             _warn_failed(cand, exc)
-        score = np.nan if error_score is None else error_score
-        return c, f, score, time.perf_counter() - start + share, 0.0, format_exc()
+        value = np.nan if error_score is None else error_score
+        return c, f, value, time.perf_counter() - start + share, 0.0, format_exc()
     done_fit = time.perf_counter()
     try:
-        score = lean.score(fitted, c, f)
+        value = score(fitted, c, f)
     except Exception as exc:
         if error_score == "raise":
             raise
-        score = _failed_score(cand, exc, error_score)
-    return c, f, score, done_fit - start + share, time.perf_counter() - done_fit, None
+        value = _failed_score(cand, exc, error_score)
+    return c, f, value, done_fit - start + share, time.perf_counter() - done_fit, None
 
 
 def _failed_score(cand, exc, error_score):
