@@ -188,6 +188,19 @@ class OnlinePredictor:
                 X = step.transform(X)
         return steps[-1][1], X
 
+    def _final_scores(self, X):
+        """``(final, its input, decision values or None)``.
+
+        The decision values come from a :class:`KernelLogisticRegression`'s own fast path
+        on the kernel step's Gram rows; None where that does not apply.
+        """
+        final, Xt = self._final_input(X)
+        if type(final) is KernelLogisticRegression:
+            K = final._online_rows(Xt)
+            if K is not None:
+                return final, Xt, final._scores_of_rows(K)
+        return final, Xt, None
+
     def decision_function(self, X):
         """Decision values, bitwise those of the pipeline's ``decision_function``.
 
@@ -201,11 +214,9 @@ class OnlinePredictor:
         scores : ndarray of shape (n_samples,) or (n_samples, n_classes)
             The final estimator's decision values.
         """
-        final, Xt = self._final_input(X)
-        if type(final) is KernelLogisticRegression:
-            K = final._online_rows(Xt)
-            if K is not None:
-                return final._scores_of_rows(K)
+        final, Xt, scores = self._final_scores(X)
+        if scores is not None:
+            return scores
         return final.decision_function(Xt)
 
     def predict_proba(self, X):
@@ -221,11 +232,9 @@ class OnlinePredictor:
         proba : ndarray of shape (n_samples, n_classes)
             Probabilities of the classes in the order of :attr:`classes_`.
         """
-        final, Xt = self._final_input(X)
-        if type(final) is KernelLogisticRegression:
-            K = final._online_rows(Xt)
-            if K is not None:
-                return final._proba_of_scores(final._scores_of_rows(K))
+        final, Xt, scores = self._final_scores(X)
+        if scores is not None:
+            return final._proba_of_scores(scores)
         return final.predict_proba(Xt)
 
     def predict(self, X):
@@ -241,11 +250,9 @@ class OnlinePredictor:
         y_pred : ndarray of shape (n_samples,)
             The final estimator's predictions.
         """
-        final, Xt = self._final_input(X)
-        if type(final) is KernelLogisticRegression:
-            K = final._online_rows(Xt)
-            if K is not None:
-                return final._labels_of_scores(final._scores_of_rows(K))
+        final, Xt, scores = self._final_scores(X)
+        if scores is not None:
+            return final._labels_of_scores(scores)
         return final.predict(Xt)
 
     def __repr__(self):
