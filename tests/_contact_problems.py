@@ -18,3 +18,8 @@ def two_class_contact_sets(n=48, seed=0):
         nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
         sets.append(np.hstack([pos, nrm]))
     return ContactSets.from_list(sets), y
+
+
+#: A bag-of-contacts dictionary of 8 words for the d = 6 problems above (positions in metres,
+#: unit-scale normals).
+BAG_WORDS = np.random.default_rng(5).normal(scale=[0.02] * 3 + [0.6] * 3, size=(8, 6))

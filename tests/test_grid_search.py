@@ -5,6 +5,7 @@ import warnings
 
 import numpy as np
 import pytest
+from _contact_problems import BAG_WORDS
 from _contact_problems import two_class_contact_sets as _problem
 from sklearn.base import clone
 from sklearn.exceptions import FitFailedWarning
@@ -24,7 +25,7 @@ from skcontact.linear_model import KernelLogisticRegression
 from skcontact.model_selection import ContactGridSearchCV, _search
 
 TIME_KEYS = {"mean_fit_time", "std_fit_time", "mean_score_time", "std_score_time"}
-WORDS = np.random.default_rng(5).normal(scale=[0.02] * 3 + [0.6] * 3, size=(8, 6))
+WORDS = BAG_WORDS
 
 
 @pytest.fixture(autouse=True)

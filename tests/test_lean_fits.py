@@ -9,7 +9,7 @@ import warnings
 
 import numpy as np
 import pytest
-from _contact_problems import two_class_contact_sets
+from _contact_problems import BAG_WORDS, two_class_contact_sets
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -26,7 +26,7 @@ from skcontact import (
 )
 from skcontact.model_selection import _lean_fits, _search
 
-WORDS = np.random.default_rng(5).normal(scale=[0.02] * 3 + [0.6] * 3, size=(8, 6))
+WORDS = BAG_WORDS
 SIGMAS = {"sigma_p": [0.005, 0.02], "sigma_n": [0.1, 0.5]}
 
 

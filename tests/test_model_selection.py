@@ -7,6 +7,7 @@ from typing import ClassVar
 
 import numpy as np
 import pytest
+from _contact_problems import BAG_WORDS
 from _contact_problems import two_class_contact_sets as _contact_problem
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -575,7 +576,7 @@ def _shared_step_estimators():
         NormalizedExpectedLikelihoodKernel,
     )
 
-    words = np.random.default_rng(5).normal(scale=[0.02] * 3 + [0.6] * 3, size=(8, 6))
+    words = BAG_WORDS
     sig = {"sigma_p": [0.005, 0.02], "sigma_n": [0.1, 0.5]}
     return {
         "bhattacharyya": (
