@@ -14,7 +14,8 @@ Methods:
 
 * ``Recommended``: :class:`skcontact.ContactClassifierCV` with its defaults; it chooses the
   representation, the frame (from the metadata) and the hyperparameters by its own inner
-  3-fold CV on each drawn training set (repeated 5 times at 30 sets, twice at 100);
+  3-fold CV on each drawn training set (repeated 5 times at 30 sets, twice at 100), and
+  lets the representations that score alike vote;
 * ``SVM summary``: :class:`skcontact.ContactSummaryFeatures`, ``StandardScaler`` and an RBF
   ``SVC``, C in {0.3, ..., 100} x gamma in {0.003, ..., 0.3}, in the dataset's paper frame
   (grasping: palm; lifting: object; stacking: interaction frame);
@@ -26,30 +27,34 @@ The baselines' grids are searched by the protocol's inner 3-fold CV. Paired diff
 are over test samples only. ``fit (s)`` is the wall time of one ``Recommended`` fit on the
 largest size (one BLAS thread, serial search).
 
-Measured (``--folds 3 --resamples 5``, seeds 0 and 1, 2 shared cores; paired differences
-in points, standard errors over test samples only, so training-draw noise is understated)::
+Measured (``--folds 3 --resamples 5``, seeds 0 and 1, both seeds at once on 2 cores; paired
+differences in points, standard errors over test samples only, so training-draw noise is
+understated). The recommended classifier is the default soft vote (``ensemble=True``); the
+single choice of the selection rule (``--no-ensemble``, measured last session) in brackets::
 
-    Rec - SVM summary        30            100           300
-    grasping  seed 0    +2.7 ± 1.0    +0.1 ± 0.9    +0.7 ± 0.9
-              seed 1    +1.3 ± 1.1    -2.0 ± 1.0    +0.5 ± 0.8   (before: -1.3 ± 1.0)
-    lifting   seed 0    +1.1 ± 0.6    +0.0 ± 0.4    +0.7 ± 0.4
-              seed 1    +0.2 ± 0.5    -0.4 ± 0.4    +1.4 ± 0.6
-    stacking  seed 0   +11.8 ± 1.3    +7.6 ± 1.1    +5.4 ± 1.1
-              seed 1   +17.6 ± 1.5    +6.2 ± 1.1    +4.5 ± 1.2
-    Rec - Bhat: -0.4 ± 0.6 (stacking 30, seed 0) is the lowest; before the frame preference
-    and the repeated inner folds it was -2.4 ± 0.7 there (-1.5 ± 0.6 at 100).
+    Rec - SVM summary        30              100             300
+    grasping  seed 0    +3.8 ± 0.8 (+2.7)  +1.7 ± 0.8 (+0.1)  +1.6 ± 1.0 (+0.7)
+              seed 1    +2.9 ± 1.0 (+1.3)  +0.3 ± 0.9 (-2.0)  +1.6 ± 0.9 (+0.5)
+    lifting   seed 0    +2.4 ± 0.5 (+1.1)  +0.7 ± 0.4 (+0.0)  +0.7 ± 0.4 (+0.7)
+              seed 1    +0.8 ± 0.4 (+0.2)  +0.3 ± 0.3 (-0.4)  +1.9 ± 0.6 (+1.4)
+    stacking  seed 0   +11.4 ± 1.2 (+11.8) +7.5 ± 1.0 (+7.6)  +6.0 ± 1.0 (+5.4)
+              seed 1   +17.5 ± 1.3 (+17.6) +7.7 ± 1.0 (+6.2)  +5.3 ± 1.0 (+4.5)
 
-One fit on 300 sets: 1.1-2.4 s unloaded (up to 7.7 s with other jobs on the machine).
-The miss at grasping 100 (seed 1) is selection, not strength: over 12 drawn sets there, the
-best-by-inner-CV candidate of the moments product or of the summary features scores 0.4
-points below the SVM, the Bhattacharyya kernel's 2.0 below, and its inner score is the
-most optimistic (83.5 inner vs 80.0 on test), so the search picks it.
+    Rec - Bhat: lowest -0.8 ± 0.7 (stacking 30, seed 0), then -0.4 ± 0.6 (stacking 100,
+    seed 0); every other cell is positive, up to +4.1 ± 0.7 on grasping.
+
+One fit on 300 sets: 1.4-2.1 s with both seeds running. The vote's rule (each
+representation's pick votes when within two standard errors of the best pick; probabilities
+averaged) was chosen on seeds 2 and 3 of the same protocol, not on these draws; there the
+single choice fell to -1.7 ± 0.6 points below the SVM (lifting, 30 sets, seed 3) and the vote
+was at or above the SVM in all 18 cells.
 
 Run::
 
     python benchmarks/bench_recommended.py                       # 5 folds, 25 resamples (hours)
     python benchmarks/bench_recommended.py --folds 3 --resamples 2   # a reduced run
     python benchmarks/bench_recommended.py --quick               # smoke run
+    python benchmarks/bench_recommended.py --folds 3 --resamples 5 --no-ensemble  # single choice
 """
 
 import argparse
@@ -102,10 +107,16 @@ def _dataset(name, n, seed):
     return data.contacts, data.contacts, frame, data.target
 
 
-def _methods(frame, seed, n_repeats="auto"):
+def _recommended(args):
+    return ContactClassifierCV(
+        n_repeats=args.n_repeats, ensemble=not args.no_ensemble, random_state=args.seed
+    )
+
+
+def _methods(frame, args):
     head = [] if frame is None else [frame]
     return {
-        "Recommended": (ContactClassifierCV(n_repeats=n_repeats, random_state=seed), None),
+        "Recommended": (_recommended(args), None),
         "SVM summary": (
             make_pipeline(*head, ContactSummaryFeatures(), StandardScaler(), SVC()),
             SVM_GRID,
@@ -128,7 +139,7 @@ def _run(name, args):
     )
     cv = StratifiedKFold(args.folds, shuffle=True, random_state=args.seed)
     results = {}
-    for method, (est, grid) in _methods(frame, args.seed, args.n_repeats).items():
+    for method, (est, grid) in _methods(frame, args).items():
         start = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -151,8 +162,7 @@ def _run(name, args):
     start = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        rec = ContactClassifierCV(n_repeats=args.n_repeats, random_state=args.seed)
-        rec.fit(X_rec[idx], y[idx])
+        rec = _recommended(args).fit(X_rec[idx], y[idx])
     fit_time = time.perf_counter() - start
     _table(name, results, sizes, fit_time, rec)
     return results
@@ -177,9 +187,10 @@ def _table(name, results, sizes, fit_time, rec):
             row += f"  {100 * d.mean():+5.1f} ± {100 * d.std(ddof=1) / np.sqrt(d.size):3.1f}"
         print(row)
     print("  time (s)" + "".join(f"{results[n][1]:16.0f}" for n in names))
+    votes = ", ".join(f"{p['representation']} ({p['frame']})" for p in rec.vote_params_)
     print(
-        f"  one Recommended fit on {sizes[-1]} sets: {fit_time:.1f} s, chose "
-        f"{rec.best_params_} among frames {rec.frames_}"
+        f"  one Recommended fit on {sizes[-1]} sets: {fit_time:.1f} s; voting: {votes} "
+        f"(frames {rec.frames_}); the rule's single choice {rec.best_params_}"
     )
 
 
@@ -197,6 +208,11 @@ def main():
         type=lambda v: v if v == "auto" else int(v),
         default="auto",
         help="ContactClassifierCV's n_repeats (an ablation: 1 is one pass of the inner folds)",
+    )
+    parser.add_argument(
+        "--no-ensemble",
+        action="store_true",
+        help="ContactClassifierCV(ensemble=False): the single choice, without the soft vote",
     )
     args = parser.parse_args()
     if args.quick:

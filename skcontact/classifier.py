@@ -10,6 +10,7 @@ from typing import ClassVar
 import numpy as np
 from scipy.stats import rankdata
 from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context, clone
+from sklearn.ensemble import VotingClassifier
 from sklearn.model_selection import (
     GridSearchCV,
     ParameterGrid,
@@ -64,10 +65,15 @@ _GAMMA = {
 _C = {"kernel": (10.0, 1000.0), "summary": (1.0, 10.0, 100.0)}
 #: Tolerance of the selection rule in binomial standard errors of the best mean score.
 _SE_FACTOR = 1.0
+#: Tolerance of the soft vote: a representation votes when its selected candidate's mean
+#: inner score is within this many binomial standard errors of the best voter's.
+_VOTE_SE_FACTOR = 2.0
 #: ``n_repeats="auto"``: ceil(_REPEAT_SETS / n) repeats of the inner folds, at most
 #: _MAX_REPEATS (5 at 30 sets, 2 at 100, 1 from 150 on).
 _REPEAT_SETS = 150
 _MAX_REPEATS = 5
+#: Floor of a vote's probabilities in its log-odds (keeps the decision function finite).
+_TINY = np.finfo(np.float64).tiny
 #: Contact spread used when no set has two contacts to measure it from (metres).
 _DEFAULT_SPREAD = 0.02
 
@@ -153,13 +159,21 @@ class _Candidate(ClassifierMixin, CachedParamNamesMixin, BaseEstimator):
         steps.append(("clf", clf))
         return Pipeline(steps)
 
-    def fit(self, X, y):
-        X = check_contact_sets(X)
+    def pipeline(self, n_features):
+        """The unfitted pipeline for contacts with ``n_features`` dimensions.
+
+        ``gamma`` of the summary representation is per standardised feature, so it is
+        divided by the number of summary features of ``d = n_features``.
+        """
         model = self.build()
         if self.representation == "summary":
-            n_out = len(ContactSummaryFeatures().fit(X).get_feature_names_out())
+            n_out = _n_summary_features(n_features)
             model.set_params(clf__kernel_params={"gamma": float(self.gamma) / n_out})
-        self.model_ = model.fit(X, y)
+        return model
+
+    def fit(self, X, y):
+        X = check_contact_sets(X)
+        self.model_ = self.pipeline(X.n_features).fit(X, y)
         self.classes_ = self.model_.classes_
         return self
 
@@ -171,6 +185,12 @@ class _Candidate(ClassifierMixin, CachedParamNamesMixin, BaseEstimator):
 
     def predict_proba(self, X):
         return self.model_.predict_proba(X)
+
+
+def _n_summary_features(n_features):
+    """Number of :class:`~skcontact.ContactSummaryFeatures` outputs for ``d = n_features``."""
+    one = check_contact_sets([np.zeros((1, n_features))])
+    return len(ContactSummaryFeatures().fit(one).get_feature_names_out())
 
 
 def _lean_pipeline(representation, n_summary_features):
@@ -296,6 +316,28 @@ def _select(params, means, n_samples):
         return (given, rank[params[i]["representation"]], -finite[i], i)
 
     return int(min(within, key=preference))
+
+
+def _vote_members(params, means, n_samples):
+    """Indices of the soft vote's members: each representation's selected candidate.
+
+    Within each representation, :func:`_select` picks the candidate (its frame preference and
+    one-standard-error rule included); the representations whose pick has a mean within
+    ``_VOTE_SE_FACTOR`` binomial standard errors of the best pick's vote, in the order of
+    ``params``. A representation far behind the others would only dilute the vote.
+    """
+    picks = []
+    for rep in dict.fromkeys(p["representation"] for p in params):
+        idx = np.array([i for i, p in enumerate(params) if p["representation"] == rep])
+        if np.all(np.isnan(means[idx])):
+            continue
+        picks.append(int(idx[_select([params[i] for i in idx], means[idx], n_samples)]))
+    if not picks:
+        return [int(_select(params, means, n_samples))]
+    scores = np.asarray(means)[picks]
+    p = float(np.clip(scores.max(), 0.0, 1.0))
+    tolerance = _VOTE_SE_FACTOR * np.sqrt(p * (1.0 - p) / n_samples)
+    return [i for i, s in zip(picks, scores) if s >= scores.max() - tolerance]
 
 
 def _frame_key(frame):
@@ -470,7 +512,8 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
     frame once and computes each kernel setting's Gram matrix once on ``X``, sliced for the
     inner folds, so it costs about one Gram matrix per setting; its scores are those of
     :class:`~sklearn.model_selection.GridSearchCV` over the same candidates and folds. The
-    selection prefers the simplest representation within one standard error (see Notes).
+    selection prefers the simplest representation within one standard error, and by default
+    the representations that score alike vote (see Notes).
 
     Parameters
     ----------
@@ -517,6 +560,12 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         2 at 100, 1 from 150 on): on a small set the accuracy of one split is coarse and
         depends on the split, and repeats are cheap there. ``search="halving"``, a custom
         ``scoring`` and a splitter ``cv`` use one pass of the folds.
+    ensemble : bool, default=True
+        Return a soft vote of the representations instead of one candidate (exhaustive
+        search with accuracy scoring only): each representation's selected candidate whose
+        mean inner score is within two standard errors of the best of them votes, and the
+        vote averages their probabilities (see Notes). False: the one candidate of the
+        selection rule (``best_params_``).
     scoring : str or callable, default=None
         Selection score (None: accuracy, with the one-standard-error rule of the Notes; any
         other score selects the best mean, as ``GridSearchCV``).
@@ -530,13 +579,20 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
     Attributes
     ----------
     best_params_ : dict
-        The selected ``frame``, ``representation`` and hyperparameters.
+        The ``frame``, ``representation`` and hyperparameters of the candidate the selection
+        rule picks (the model itself with ``ensemble=False``).
     best_score_ : float
-        Mean inner cross-validation score of the selected candidate (not always the highest
-        in ``cv_results_``: see the selection rule in the Notes).
-    best_estimator_ : sklearn.pipeline.Pipeline
-        The selected pipeline (frame aligner if any, kernel or features, classifier), refitted
-        on all of ``X``.
+        Mean inner cross-validation score of that candidate (not always the highest in
+        ``cv_results_``: see the selection rule in the Notes; the vote's own score is not
+        estimated, which would need another round of inner fits).
+    vote_params_ : list of dict
+        The parameters of the members of the soft vote, in the style of ``best_params_``, one
+        per voting representation; a single entry when ``best_estimator_`` is one pipeline.
+    best_estimator_ : sklearn.pipeline.Pipeline or sklearn.ensemble.VotingClassifier
+        The model, refitted on all of ``X``: a pipeline (frame aligner if any, kernel or
+        features, classifier), or, when more than one representation votes, a soft
+        :class:`~sklearn.ensemble.VotingClassifier` of such pipelines named by their
+        representation.
     cv_results_ : dict of ndarray
         In the style of ``GridSearchCV.cv_results_``, one entry per candidate: ``params``
         (list of dict), masked columns ``param_frame``, ``param_representation``,
@@ -595,6 +651,17 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
     paper's kernel is built for (Section 2.2), and with 30 training sets the world frame
     of a stacking scene wins the inner search by chance often enough to cost points.
 
+    **Soft vote** (``ensemble=True``, the exhaustive search with accuracy scoring). The rule
+    above is applied within each representation; the representations whose pick scores at
+    least ``q - 2 sqrt(q (1 - q) / n)``, with ``q`` the best pick's mean, vote, and the model
+    averages their predicted probabilities (``VotingClassifier(voting="soft")``). The set
+    kernel and the summary features err on different sets, and on 30-300 training sets the
+    inner search cannot tell which will do better on new data; the average does at least
+    as well as the better one on the bundled datasets, where a single choice was beaten by
+    the summary-feature SVM by up to 2 points (``benchmarks/bench_recommended.py``). The
+    decision function of a vote is the log-odds of its probability (binary) or the log of
+    its probabilities (multiclass).
+
     **Honest selection.** Only ``X``, ``y`` and the frame metadata named above enter the
     search; the cache shares Gram entries between views of one dataset but never changes a
     value, so fitting on a view of a larger dataset gives the same model as fitting on a copy.
@@ -621,6 +688,7 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         "cv": ["cv_object"],
         "scoring": [str, callable, None],
         "n_repeats": [StrOptions({"auto"}), Interval(numbers.Integral, 1, None, closed="left")],
+        "ensemble": ["boolean"],
         "n_jobs": [Interval(numbers.Integral, None, None, closed="neither"), None],
         "random_state": ["random_state"],
     }
@@ -634,6 +702,7 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         search="grid",
         cv=3,
         n_repeats="auto",
+        ensemble=True,
         scoring=None,
         n_jobs=None,
         random_state=None,
@@ -644,6 +713,7 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         self.search = search
         self.cv = cv
         self.n_repeats = n_repeats
+        self.ensemble = ensemble
         self.scoring = scoring
         self.n_jobs = n_jobs
         self.random_state = random_state
@@ -810,7 +880,21 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
             means = self.cv_results_["mean_test_score"]
             best_index = _select(params, means, len(y))
             best, best_score = params[best_index], float(means[best_index])
-            best_model = _Candidate(**best).fit(X, y).model_
+            members = _vote_members(params, means, len(y)) if self.ensemble else [best_index]
+            if len(members) == 1:
+                best_model = _Candidate(**params[members[0]]).fit(X, y).model_
+            else:
+                best_model = VotingClassifier(
+                    [
+                        (
+                            params[i]["representation"],
+                            _Candidate(**params[i]).pipeline(X.n_features),
+                        )
+                        for i in members
+                    ],
+                    voting="soft",
+                ).fit(X, y)
+            vote = [params[i] for i in members]
         else:
             common = dict(
                 scoring=self.scoring, cv=inner, n_jobs=self.n_jobs, refit=True, error_score="raise"
@@ -830,18 +914,25 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
             self.cv_results_ = search.cv_results_
             best, best_score = search.best_params_, search.best_score_
             best_model = search.best_estimator_.model_
-        keep = default_param_grid(best["representation"], 1.0, X.n_features)
-        if self.param_grid and best["representation"] in self.param_grid:
-            keep = self.param_grid[best["representation"]]
-        self.best_params_ = {
-            "frame": best["frame"],
-            "representation": best["representation"],
-            **{k: best[k] for k in ("sigma_p", "sigma_n", "gamma", "C") if k in keep},
-        }
+            vote = [best]
+        self.best_params_ = self._public_params(best, X.n_features)
+        self.vote_params_ = [self._public_params(p, X.n_features) for p in vote]
         self.best_score_ = best_score
         self.best_estimator_ = best_model
         self.classes_ = self.best_estimator_.classes_
         return self
+
+    def _public_params(self, candidate, n_features):
+        """A candidate's frame, representation and the hyperparameters its grid searches."""
+        rep = candidate["representation"]
+        keep = default_param_grid(rep, 1.0, n_features)
+        if self.param_grid and rep in self.param_grid:
+            keep = self.param_grid[rep]
+        return {
+            "frame": candidate["frame"],
+            "representation": rep,
+            **{k: candidate[k] for k in ("sigma_p", "sigma_n", "gamma", "C") if k in keep},
+        }
 
     def _lean_search(self, X, y, grids, folds):
         """Every candidate's inner-CV scores, each frame aligned once, each Gram computed once.
@@ -860,7 +951,7 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         for i, p in enumerate(params):
             f = next(j for j, fr in enumerate(self.frames_) if fr is p["frame"] or fr == p["frame"])
             groups.setdefault((f, p["representation"]), []).append(i)
-        n_summary = len(ContactSummaryFeatures().fit(X[:1]).get_feature_names_out())
+        n_summary = _n_summary_features(X.n_features)
         aligned = {}
         for (f, rep), idx in groups.items():
             if f not in aligned:
@@ -903,6 +994,7 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
             "representation": params["representation"],
             **{k: params[k] for k in keep if k in params},
         }
+        self.vote_params_ = [self.best_params_]
         self.best_score_ = np.nan
         self.best_estimator_ = candidate.model_
         self.classes_ = self.best_estimator_.classes_
@@ -919,10 +1011,17 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         Returns
         -------
         scores : ndarray of shape (n_samples,) or (n_samples, n_classes)
-            As returned by the selected :class:`~skcontact.linear_model.KernelLogisticRegression`.
+            As returned by the selected :class:`~skcontact.linear_model.KernelLogisticRegression`;
+            for a soft vote the log-odds ``log p_1 - log p_0`` of its probabilities (binary)
+            or their logarithms (multiclass), floored at the smallest positive double.
         """
         check_is_fitted(self, "best_estimator_")
-        return self.best_estimator_.decision_function(X)
+        if not isinstance(self.best_estimator_, VotingClassifier):
+            return self.best_estimator_.decision_function(X)
+        log_proba = np.log(np.maximum(self.best_estimator_.predict_proba(X), _TINY))
+        if log_proba.shape[1] == 2:
+            return log_proba[:, 1] - log_proba[:, 0]
+        return log_proba
 
     def predict(self, X):
         """Predict class labels.

@@ -4,11 +4,22 @@ import pickle
 
 import numpy as np
 import pytest
+from _contact_problems import two_class_contact_sets
 from sklearn.base import clone
+from sklearn.ensemble import VotingClassifier
 from sklearn.model_selection import GridSearchCV, StratifiedKFold
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
 
-from skcontact import ContactClassifierCV, ContactSets
+from skcontact import (
+    BhattacharyyaKernel,
+    ContactClassifierCV,
+    ContactSets,
+    ContactSummaryFeatures,
+    KernelLogisticRegression,
+)
 from skcontact.classifier import contact_spread, default_param_grid
+from skcontact.kernels import ContactCountKernel, ContactMomentsKernel, ProductKernel
 from skcontact.model_selection import contact_learning_curve
 
 SMALL = {
@@ -443,3 +454,119 @@ def test_a_failing_grid_setting_is_reported_naming_the_parameter():
     grid = {"bhattacharyya": {"sigma_p": [-0.01], "sigma_n": [0.3], "C": [10.0]}}
     with pytest.raises(ValueError, match="sigma_p"):
         ContactClassifierCV(["bhattacharyya"], param_grid=grid, random_state=0).fit(X, y)
+
+
+# ---------------------------------------------------------------------------- the soft vote
+def _vote_reference(params, means, n):
+    """The vote's members spelled out: each representation's pick, then two standard errors."""
+    picks = []
+    for rep in dict.fromkeys(p["representation"] for p in params):
+        idx = [i for i, p in enumerate(params) if p["representation"] == rep]
+        if all(np.isnan(means[i]) for i in idx):
+            continue
+        sub = _select_reference([params[i] for i in idx], means[idx], n)
+        picks.append(idx[sub])
+    q = max(means[i] for i in picks)
+    return [i for i in picks if means[i] >= q - 2 * np.sqrt(q * (1 - q) / n)]
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_vote_members_match_a_brute_force_reference(seed):
+    from skcontact.classifier import _vote_members
+
+    rng = np.random.default_rng(100 + seed)
+    reps = ["bhattacharyya", "bhattacharyya_moments", "bhattacharyya_count", "summary"]
+    frames = [["given"], ["given", "axis"], ["object", "full", "given"]][seed % 3]
+    params = [
+        {"frame": str(rng.choice(frames)), "representation": str(rng.choice(reps)), "C": c}
+        for c in range(int(rng.integers(2, 30)))
+    ]
+    n = int(rng.choice([10, 30, 100, 300]))
+    means = rng.integers(int(0.5 * n), n + 1, size=len(params)) / n
+    means[rng.random(len(params)) < 0.1] = np.nan
+    if np.all(np.isnan(means)):
+        means[0] = 0.5
+    assert _vote_members(params, means, n) == _vote_reference(params, means, n)
+
+
+def test_vote_leaves_out_a_representation_far_behind():
+    from skcontact.classifier import _vote_members
+
+    params = [
+        {"frame": "given", "representation": "bhattacharyya", "C": 10.0},
+        {"frame": "given", "representation": "bhattacharyya_count", "C": 10.0},
+        {"frame": "given", "representation": "summary", "C": 10.0},
+    ]
+    # 100 sets, best pick 0.9: two standard errors are 0.06
+    assert _vote_members(params, np.array([0.9, 0.85, 0.845]), 100) == [0, 1, 2]
+    assert _vote_members(params, np.array([0.9, 0.85, 0.835]), 100) == [0, 1]
+    # a representation whose every fit failed does not vote
+    assert _vote_members(params, np.array([np.nan, 0.85, 0.835]), 100) == [1, 2]
+
+
+def _member_pipeline(p):
+    """A vote member's pipeline built by hand from its parameters (d = 6, no frame)."""
+    rep = p["representation"]
+    if rep == "summary":
+        # count, 6 means, 21 covariance entries: gamma per standardised feature
+        klr = KernelLogisticRegression(
+            C=p["C"], kernel="rbf", kernel_params={"gamma": p["gamma"] / 28}
+        )
+        return make_pipeline(ContactSummaryFeatures(), StandardScaler(), klr)
+    kernel = BhattacharyyaKernel(sigma_p=p["sigma_p"], sigma_n=p["sigma_n"])
+    if rep == "bhattacharyya_count":
+        kernel = ProductKernel(kernel, ContactCountKernel(gamma=p["gamma"]))
+    elif rep == "bhattacharyya_moments":
+        kernel = ProductKernel(kernel, ContactMomentsKernel(gamma=p["gamma"]))
+    return make_pipeline(kernel, KernelLogisticRegression(C=p["C"], kernel="precomputed"))
+
+
+def test_vote_averages_the_members_probabilities():
+    X, y = two_class_contact_sets(60, 0)
+    X_new, _ = two_class_contact_sets(30, 1)
+    clf = ContactClassifierCV(representations=REPS, param_grid=SMALL, random_state=0).fit(X, y)
+    assert isinstance(clf.best_estimator_, VotingClassifier)
+    assert len(clf.vote_params_) == 2 and clf.best_params_ in clf.vote_params_
+    proba = np.mean(
+        [_member_pipeline(p).fit(X, y).predict_proba(X_new) for p in clf.vote_params_], 0
+    )
+    np.testing.assert_allclose(clf.predict_proba(X_new), proba, rtol=1e-10, atol=1e-12)
+    np.testing.assert_array_equal(clf.predict(X_new), clf.classes_[np.argmax(proba, axis=1)])
+    df = clf.decision_function(X_new)
+    np.testing.assert_allclose(df, np.log(proba[:, 1]) - np.log(proba[:, 0]), rtol=1e-8)
+    np.testing.assert_array_equal(clf.predict(X_new), clf.classes_[(df > 0).astype(int)])
+    # ensemble=False: the one candidate of the selection rule
+    single = clone(clf).set_params(ensemble=False).fit(X, y)
+    assert single.vote_params_ == [single.best_params_] == [clf.best_params_]
+    np.testing.assert_allclose(
+        single.predict_proba(X_new),
+        _member_pipeline(clf.best_params_).fit(X, y).predict_proba(X_new),
+        rtol=1e-10,
+        atol=1e-12,
+    )
+
+
+def test_vote_of_three_classes():
+    rng = np.random.default_rng(7)
+    y = np.arange(90) % 3
+    sets = []
+    for label in y:
+        k = int(rng.integers(2, 6))
+        pos = np.r_[0.015 * label, 0.0, 0.0] + 0.01 * rng.normal(size=(k, 3))
+        nrm = rng.normal(size=(k, 3))
+        sets.append(np.hstack([pos, nrm / np.linalg.norm(nrm, axis=1, keepdims=True)]))
+    labels = np.array(["a", "b", "c"])[y]
+    clf = ContactClassifierCV(representations=REPS, param_grid=SMALL, random_state=0)
+    clf.fit(sets[:60], labels[:60])
+    proba = np.mean(
+        [
+            _member_pipeline(p).fit(sets[:60], labels[:60]).predict_proba(sets[60:])
+            for p in clf.vote_params_
+        ],
+        0,
+    )
+    np.testing.assert_allclose(clf.predict_proba(sets[60:]), proba, rtol=1e-10, atol=1e-12)
+    df = clf.decision_function(sets[60:])
+    assert df.shape == (30, 3) and np.all(np.isfinite(df))
+    np.testing.assert_array_equal(clf.predict(sets[60:]), clf.classes_[np.argmax(df, axis=1)])
+    assert np.mean(clf.predict(sets[60:]) == labels[60:]) > 0.6
