@@ -36,6 +36,7 @@ from .kernels import (
 )
 from .linear_model import KernelLogisticRegression
 from .model_selection._search import _run_fit_tasks, _shared_first_step_scores
+from .pipeline import vote_decision_function
 
 __all__ = ["ContactClassifierCV", "contact_spread", "default_param_grid"]
 
@@ -72,8 +73,6 @@ _VOTE_SE_FACTOR = 2.0
 #: _MAX_REPEATS (5 at 30 sets, 2 at 100, 1 from 150 on).
 _REPEAT_SETS = 150
 _MAX_REPEATS = 5
-#: Floor of a vote's probabilities in its log-odds (keeps the decision function finite).
-_TINY = np.finfo(np.float64).tiny
 #: Contact spread used when no set has two contacts to measure it from (metres).
 _DEFAULT_SPREAD = 0.02
 
@@ -1018,10 +1017,7 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         check_is_fitted(self, "best_estimator_")
         if not isinstance(self.best_estimator_, VotingClassifier):
             return self.best_estimator_.decision_function(X)
-        log_proba = np.log(np.maximum(self.best_estimator_.predict_proba(X), _TINY))
-        if log_proba.shape[1] == 2:
-            return log_proba[:, 1] - log_proba[:, 0]
-        return log_proba
+        return vote_decision_function(self.best_estimator_.predict_proba(X))
 
     def predict(self, X):
         """Predict class labels.

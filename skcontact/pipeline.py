@@ -10,6 +10,8 @@ fast paths where they have them, so results are bitwise those of the pipeline.
 
 from __future__ import annotations
 
+import numpy as np
+from sklearn.ensemble import VotingClassifier
 from sklearn.pipeline import Pipeline
 from sklearn.utils import get_tags
 from sklearn.utils.validation import check_is_fitted
@@ -20,7 +22,34 @@ from .frames import ContactFrameAligner
 from .kernels import BagOfContacts, BhattacharyyaKernel
 from .linear_model import KernelLogisticRegression
 
-__all__ = ["OnlinePredictor", "online_predictor"]
+__all__ = ["OnlinePredictor", "OnlineVote", "online_predictor", "vote_decision_function"]
+
+#: Floor of a vote's probabilities in its log-odds (keeps the decision function finite).
+_TINY = np.finfo(np.float64).tiny
+
+
+def vote_decision_function(proba):
+    """Decision values of a soft vote from its probabilities.
+
+    The log-odds ``log p_1 - log p_0`` for two classes, the logarithms of the probabilities
+    for more, each probability floored at the smallest positive double so that the values
+    stay finite. The predicted class is the one of the largest probability, so it is the
+    sign (two classes) or the argmax (more) of these values, as for a single classifier.
+
+    Parameters
+    ----------
+    proba : ndarray of shape (n_samples, n_classes)
+        Averaged class probabilities.
+
+    Returns
+    -------
+    scores : ndarray of shape (n_samples,) or (n_samples, n_classes)
+        The decision values.
+    """
+    log_proba = np.log(np.maximum(proba, _TINY))
+    if log_proba.shape[1] == 2:
+        return log_proba[:, 1] - log_proba[:, 0]
+    return log_proba
 
 
 def online_predictor(pipeline):
@@ -30,26 +59,29 @@ def online_predictor(pipeline):
     ``make_pipeline(ContactFrameAligner(), BhattacharyyaKernel(), KernelLogisticRegression())``)
     for robot control loops: the returned object's methods give bitwise the results of the
     pipeline's methods of the same name, at a fraction of their fixed cost per call. See
-    :class:`OnlinePredictor` for what is skipped and what is still checked.
+    :class:`OnlinePredictor` for what is skipped and what is still checked. A soft
+    :class:`~sklearn.ensemble.VotingClassifier` of such pipelines (the ``best_estimator_`` of
+    a :class:`~skcontact.ContactClassifierCV` that votes) gives an :class:`OnlineVote`.
 
     Parameters
     ----------
-    pipeline : Pipeline
+    pipeline : Pipeline or VotingClassifier
         A fitted pipeline whose first step takes contact sets (e.g. a
         :class:`~skcontact.frames.ContactFrameAligner`, a contact-set kernel, or a
-        :class:`~skcontact.linear_model.KernelLogisticRegression` with a kernel object).
+        :class:`~skcontact.linear_model.KernelLogisticRegression` with a kernel object), or a
+        fitted ``VotingClassifier(voting="soft")`` of such pipelines.
 
     Returns
     -------
-    predictor : OnlinePredictor
+    predictor : OnlinePredictor or OnlineVote
         Calls the pipeline's steps directly; it keeps no copy of them, so a refit of the
         pipeline (or a step replaced with ``set_params``) takes effect on the next call.
 
     Raises
     ------
     TypeError
-        If ``pipeline`` is not a :class:`~sklearn.pipeline.Pipeline` or its first step does
-        not take contact sets.
+        If ``pipeline`` is not a :class:`~sklearn.pipeline.Pipeline` or a soft
+        ``VotingClassifier`` of them, or a pipeline's first step does not take contact sets.
     sklearn.exceptions.NotFittedError
         If the pipeline is not fitted.
 
@@ -73,6 +105,8 @@ def online_predictor(pipeline):
     >>> bool(np.array_equal(predictor.predict_proba(candidates), model.predict_proba(candidates)))
     True
     """
+    if isinstance(pipeline, VotingClassifier):
+        return OnlineVote(pipeline)
     return OnlinePredictor(pipeline)
 
 
@@ -258,3 +292,108 @@ class OnlinePredictor:
     def __repr__(self):
         names = ", ".join(name for name, _ in self.pipeline.steps)
         return f"OnlinePredictor(steps: {names})"
+
+
+class OnlineVote:
+    """Predictions of a fitted soft vote of pipelines at a low fixed cost per call.
+
+    Create it with :func:`online_predictor` from a fitted
+    ``VotingClassifier(voting="soft")`` whose estimators are pipelines that
+    :class:`OnlinePredictor` serves (e.g. the ``best_estimator_`` of a voting
+    :class:`~skcontact.ContactClassifierCV`). Each call validates the contact sets once,
+    runs every member through its :class:`OnlinePredictor` and averages their probabilities
+    as the vote does, so ``predict_proba`` and ``predict`` are bitwise the vote's and
+    ``decision_function`` is bitwise ``ContactClassifierCV.decision_function``
+    (:func:`vote_decision_function`).
+
+    Parameters
+    ----------
+    vote : VotingClassifier
+        A fitted soft vote, see :func:`online_predictor`.
+
+    Attributes
+    ----------
+    vote : VotingClassifier
+        The wrapped vote (not copied; a refit takes effect on the next call).
+    classes_ : ndarray of shape (n_classes,)
+        The vote's classes.
+
+    See Also
+    --------
+    online_predictor : Builds this object.
+    OnlinePredictor : The predictor of each member.
+    """
+
+    def __init__(self, vote):
+        if not isinstance(vote, VotingClassifier) or vote.voting != "soft":
+            raise TypeError(
+                "OnlineVote needs a fitted VotingClassifier with voting='soft', got "
+                f"{type(vote).__name__}"
+                + (f" with voting={vote.voting!r}." if isinstance(vote, VotingClassifier) else ".")
+            )
+        check_is_fitted(vote)
+        self.vote = vote
+        self._members_of(vote.estimators_)
+
+    def _members_of(self, estimators):
+        self._estimators = estimators
+        self._members = [OnlinePredictor(est) for est in estimators]
+
+    @property
+    def classes_(self):
+        """The vote's classes."""
+        return self.vote.classes_
+
+    def predict_proba(self, X):
+        """Class probabilities, bitwise those of the vote's ``predict_proba``.
+
+        Parameters
+        ----------
+        X : ContactSets, list of (n_i, d) arrays, or NaN-padded (n_samples, max_n, d) array
+            The candidate contact sets.
+
+        Returns
+        -------
+        proba : ndarray of shape (n_samples, n_classes)
+            The members' probabilities averaged with the vote's weights, in the order of
+            :attr:`classes_`.
+        """
+        if self.vote.estimators_ is not self._estimators:  # refitted since the last call
+            self._members_of(self.vote.estimators_)
+        X = check_contact_sets(X)
+        probas = np.asarray([member.predict_proba(X) for member in self._members])
+        return np.average(probas, axis=0, weights=self.vote._weights_not_none)
+
+    def decision_function(self, X):
+        """Decision values of the vote, as :func:`vote_decision_function` of its probabilities.
+
+        Parameters
+        ----------
+        X : ContactSets, list of (n_i, d) arrays, or NaN-padded (n_samples, max_n, d) array
+            The candidate contact sets.
+
+        Returns
+        -------
+        scores : ndarray of shape (n_samples,) or (n_samples, n_classes)
+            Log-odds (two classes) or log-probabilities (more).
+        """
+        return vote_decision_function(self.predict_proba(X))
+
+    def predict(self, X):
+        """Predicted labels, equal to those of the vote's ``predict``.
+
+        Parameters
+        ----------
+        X : ContactSets, list of (n_i, d) arrays, or NaN-padded (n_samples, max_n, d) array
+            The candidate contact sets.
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_samples,)
+            The class of the largest averaged probability.
+        """
+        return self.vote.le_.inverse_transform(np.argmax(self.predict_proba(X), axis=1))
+
+    def __repr__(self):
+        names = ", ".join(name for name, _ in self.vote.estimators)
+        return f"OnlineVote(members: {names})"

@@ -339,6 +339,53 @@ def test_online_predictor_bad_input_errors(training):
         online_predictor(scaled)
 
 
+def test_online_vote_bitwise_equal_to_the_recommended_classifier(training):
+    from sklearn.ensemble import VotingClassifier
+
+    from skcontact import ContactClassifierCV
+    from skcontact.pipeline import OnlineVote, online_predictor
+
+    X, y = training
+    grid = {
+        "bhattacharyya": {"sigma_p": [0.05], "sigma_n": [0.3], "C": [10.0]},
+        "summary": {"gamma": [1.0], "C": [10.0]},
+    }
+    for labels in (np.array(["narrow", "wide"])[y], np.arange(len(X)) % 3):
+        clf = ContactClassifierCV(["bhattacharyya", "summary"], param_grid=grid, random_state=0)
+        clf.fit(X, labels)
+        assert isinstance(clf.best_estimator_, VotingClassifier)
+        online = online_predictor(clf.best_estimator_)
+        assert isinstance(online, OnlineVote)
+        np.testing.assert_array_equal(online.classes_, clf.classes_)
+        for cand in (_sets(1, 15), _sets(7, 16, empty=(3,))):
+            np.testing.assert_array_equal(online.predict_proba(cand), clf.predict_proba(cand))
+            np.testing.assert_array_equal(
+                online.decision_function(cand), clf.decision_function(cand)
+            )
+            np.testing.assert_array_equal(online.predict(cand), clf.predict(cand))
+    # a refit of the vote takes effect on the next call
+    vote = clf.best_estimator_
+    vote.fit(X[:45], (np.arange(len(X)) % 3)[:45])
+    cand = _sets(4, 17)
+    np.testing.assert_array_equal(online.predict_proba(cand), vote.predict_proba(cand))
+    with pytest.raises(TypeError, match="voting='soft'"):
+        online_predictor(VotingClassifier(vote.estimators, voting="hard").fit(X, y))
+    with pytest.raises(ValueError, match="sample 1 has contacts with 5 features"):
+        online.predict_proba([np.zeros((2, 6)), np.zeros((2, 5))])
+
+
+def test_vote_decision_function_is_the_log_odds_and_stays_finite():
+    from skcontact.pipeline import vote_decision_function
+
+    proba = np.array([[0.25, 0.75], [1.0, 0.0], [0.5, 0.5]])
+    scores = vote_decision_function(proba)
+    np.testing.assert_allclose(scores[0], np.log(3.0), rtol=1e-15)
+    assert np.isfinite(scores).all() and scores[1] < -700 and scores[2] == 0.0
+    three = np.array([[0.2, 0.3, 0.5], [0.0, 1.0, 0.0]])
+    np.testing.assert_allclose(vote_decision_function(three)[0], np.log(three[0]), rtol=1e-15)
+    assert np.isfinite(vote_decision_function(three)).all()
+
+
 def test_binary_probabilities_equal_the_column_stack_of_expit():
     from scipy.special import expit
 
