@@ -655,9 +655,9 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
     least ``q - 2 sqrt(q (1 - q) / n)``, with ``q`` the best pick's mean, vote, and the model
     averages their predicted probabilities (``VotingClassifier(voting="soft")``). The set
     kernel and the summary features err on different sets, and on 30-300 training sets the
-    inner search cannot tell which will do better on new data; the average does at least
-    as well as the better one on the bundled datasets, where a single choice was beaten by
-    the summary-feature SVM by up to 2 points (``benchmarks/bench_recommended.py``). The
+    inner search cannot tell which will do better on new data. On the bundled datasets
+    (``benchmarks/bench_recommended.py``) the vote was at or above the summary-feature SVM
+    at every training-set size, where the single choice fell up to 2 points below it. The
     decision function of a vote is the log-odds of its probability (binary) or the log of
     its probabilities (multiclass).
 

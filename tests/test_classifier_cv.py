@@ -207,6 +207,9 @@ def test_halving_search():
     assert small.search_ is None
     assert len(small.cv_results_["params"]) == 4 + 1 + 1
     assert clf.best_params_["representation"] in ("bhattacharyya_count", "summary")
+    # halving takes scikit-learn's best candidate: no vote
+    assert clf.vote_params_ == [clf.best_params_]
+    assert clf.best_estimator_ is clf.search_.best_estimator_.model_
 
 
 def test_clone_pickle_grid_search_and_learning_curve():
