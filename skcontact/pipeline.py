@@ -45,6 +45,13 @@ def vote_decision_function(proba):
     -------
     scores : ndarray of shape (n_samples,) or (n_samples, n_classes)
         The decision values.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcontact.pipeline import vote_decision_function
+    >>> vote_decision_function(np.array([[0.25, 0.75], [0.5, 0.5]])).round(4).tolist()
+    [1.0986, 0.0]
     """
     log_proba = np.log(np.maximum(proba, _TINY))
     if log_proba.shape[1] == 2:
@@ -322,6 +329,29 @@ class OnlineVote:
     --------
     online_predictor : Builds this object.
     OnlinePredictor : The predictor of each member.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sklearn.ensemble import VotingClassifier
+    >>> from sklearn.pipeline import make_pipeline
+    >>> from skcontact.kernels import BhattacharyyaKernel
+    >>> from skcontact.linear_model import KernelLogisticRegression
+    >>> from skcontact.pipeline import online_predictor
+    >>> rng = np.random.default_rng(0)
+    >>> X = [rng.normal(scale=0.05 * (1 + i % 2), size=(5, 6)) for i in range(20)]
+    >>> y = np.arange(20) % 2
+    >>> members = [
+    ...     (f"sigma_p={s}", make_pipeline(BhattacharyyaKernel(sigma_p=s), KernelLogisticRegression()))
+    ...     for s in (0.02, 0.1)
+    ... ]
+    >>> vote = VotingClassifier(members, voting="soft").fit(X, y)
+    >>> predictor = online_predictor(vote)
+    >>> predictor
+    OnlineVote(members: sigma_p=0.02, sigma_p=0.1)
+    >>> candidates = [rng.normal(scale=0.05, size=(4, 6))]
+    >>> bool(np.array_equal(predictor.predict_proba(candidates), vote.predict_proba(candidates)))
+    True
     """
 
     def __init__(self, vote):
