@@ -35,7 +35,11 @@ from .kernels import (
     ProductKernel,
 )
 from .linear_model import KernelLogisticRegression
-from .model_selection._search import _run_fit_tasks, _shared_first_step_scores
+from .model_selection._search import (
+    _fit_and_score,
+    _run_fit_tasks,
+    _shared_first_step_scores,
+)
 from .pipeline import vote_decision_function
 
 __all__ = ["ContactClassifierCV", "contact_spread", "default_param_grid"]
@@ -249,7 +253,6 @@ def _product_scores(X, y, candidates, folds, n_jobs=None):
     def run(task):
         B, gamma, idx, f, share = task
         tr, te = folds[f]
-        out = []
         start = time.perf_counter()
         moments = ContactMomentsKernel(gamma=gamma)
         M_tr = np.asarray(moments.fit_transform(X[tr]), dtype=np.float64)
@@ -257,14 +260,17 @@ def _product_scores(X, y, candidates, folds, n_jobs=None):
         K_tr = B[np.ix_(tr, tr)] * M_tr
         K_te = B[np.ix_(te, tr)] * M_te
         shared = (time.perf_counter() - start) / len(idx) + share
-        for c in idx:
-            start = time.perf_counter()
+
+        def fit(c, _f):
             clf = KernelLogisticRegression(C=candidates[c]["C"], kernel="precomputed")
-            clf.fit(K_tr, y[tr])
-            fitted = time.perf_counter()
-            score = float(np.average(clf.predict(K_te) == y[te]))
-            out.append((c, f, score, fitted - start + shared, time.perf_counter() - fitted))
-        return out
+            return clf.fit(K_tr, y[tr])
+
+        def score(clf, _c, _f):
+            return float(np.average(clf.predict(K_te) == y[te]))
+
+        # a failed fit (e.g. a grouped inner fold left with one class) scores NaN with a
+        # FitFailedWarning, as in the other representations' search
+        return [_fit_and_score(fit, score, c, f, candidates[c], shared, None)[:5] for c in idx]
 
     tasks = []
     for (sigma_p, sigma_n), by_gamma in by_bhat.items():

@@ -573,3 +573,29 @@ def test_vote_of_three_classes():
     assert df.shape == (30, 3) and np.all(np.isfinite(df))
     np.testing.assert_array_equal(clf.predict(sets[60:]), clf.classes_[np.argmax(df, axis=1)])
     assert np.mean(clf.predict(sets[60:]) == labels[60:]) > 0.6
+
+
+def test_an_inner_fold_with_one_class_scores_nan_in_every_representation():
+    # grouped inner folds can leave a training fold with one class (scikit-learn 1.6's
+    # StratifiedGroupKFold does so in `reproduce lifting --quick`); every representation,
+    # the moments product included, scores that fold NaN with a warning instead of raising
+    from sklearn.exceptions import FitFailedWarning
+
+    X, y = two_class_contact_sets(40, 3)
+    ones, zeros = np.flatnonzero(y == 1), np.flatnonzero(y == 0)
+    one_class_train = (ones, zeros)  # trains on class 1 only
+    good = next(StratifiedKFold(2, shuffle=True, random_state=0).split(np.zeros(40), y))
+    grid = {
+        "bhattacharyya": SMALL["bhattacharyya"],
+        "bhattacharyya_moments": {"sigma_p": [0.02], "sigma_n": [0.3], "gamma": [1.0], "C": [10.0]},
+        "bhattacharyya_count": SMALL["bhattacharyya_count"],
+        "summary": SMALL["summary"],
+    }
+    clf = ContactClassifierCV(param_grid=grid, cv=[good, one_class_train], random_state=0)
+    with pytest.warns(FitFailedWarning, match="one class"):
+        clf.fit(X, y)
+    res = clf.cv_results_
+    assert np.isnan(res["split1_test_score"]).all()
+    assert np.isfinite(res["split0_test_score"]).all()
+    assert set(res["param_representation"]) == set(grid)
+    assert np.mean(clf.predict(X) == y) > 0.7
