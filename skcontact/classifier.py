@@ -592,7 +592,9 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
         estimated, which would need another round of inner fits).
     vote_params_ : list of dict
         The parameters of the members of the soft vote, in the style of ``best_params_``, one
-        per voting representation; a single entry when ``best_estimator_`` is one pipeline.
+        per voting representation; ``[best_params_]`` when fewer than two representations
+        vote (``best_estimator_`` is then the rule's single choice, as with
+        ``ensemble=False``).
     best_estimator_ : sklearn.pipeline.Pipeline or sklearn.ensemble.VotingClassifier
         The model, refitted on all of ``X``: a pipeline (frame aligner if any, kernel or
         features, classifier), or, when more than one representation votes, a soft
@@ -885,9 +887,11 @@ class ContactClassifierCV(ClassifierMixin, CachedParamNamesMixin, BaseEstimator)
             means = self.cv_results_["mean_test_score"]
             best_index = _select(params, means, len(y))
             best, best_score = params[best_index], float(means[best_index])
-            members = _vote_members(params, means, len(y)) if self.ensemble else [best_index]
-            if len(members) == 1:
-                best_model = _Candidate(**params[members[0]]).fit(X, y).model_
+            members = _vote_members(params, means, len(y)) if self.ensemble else []
+            if len(members) < 2:
+                # one voter: the rule's single choice (the same model as ensemble=False)
+                members = [best_index]
+                best_model = _Candidate(**best).fit(X, y).model_
             else:
                 best_model = VotingClassifier(
                     [

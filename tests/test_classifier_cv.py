@@ -59,6 +59,8 @@ def test_count_only_problem_picks_a_count_aware_representation():
         representations=["bhattacharyya", "bhattacharyya_count"], random_state=0
     ).fit(X[:60], y[:60])
     assert clf.best_params_["representation"] == "bhattacharyya_count"
+    # the plain kernel cannot see the count: it is far behind and does not vote
+    assert clf.vote_params_ == [clf.best_params_]
     res = clf.cv_results_
     plain = np.array(res["param_representation"]) == "bhattacharyya"
     assert res["mean_test_score"][plain].max() < clf.best_score_
