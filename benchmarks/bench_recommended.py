@@ -43,7 +43,7 @@ single choice of the selection rule (``--no-ensemble``, measured last session) i
     Rec - Bhat: lowest -0.8 ± 0.7 (stacking 30, seed 0), then -0.4 ± 0.6 (stacking 100,
     seed 0); every other cell is positive, up to +4.1 ± 0.7 on grasping.
 
-One fit on 300 sets: 1.4-2.1 s with both seeds running. The vote's rule (each
+One fit on 300 sets: 1.4-2.5 s with both seeds running (two runs each). The vote's rule (each
 representation's pick votes when within two standard errors of the best pick; probabilities
 averaged) was chosen on seeds 2 and 3 of the same protocol, not on these draws; there the
 single choice fell to -1.7 ± 0.6 points below the SVM (lifting, 30 sets, seed 3) and the vote
