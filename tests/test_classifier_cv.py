@@ -383,21 +383,29 @@ def _select_reference(params, means, n):
     raise AssertionError("the best candidate is always acceptable")
 
 
-@pytest.mark.parametrize("seed", range(40))
-def test_selection_rule_matches_a_brute_force_reference(seed):
-    from skcontact.classifier import _select
+def _random_search(rng, seed, min_candidates):
+    """Random candidates with mean inner scores, ``(params, means, n)``.
 
-    rng = np.random.default_rng(seed)
+    The frames cycle with ``seed``; the scores lie on a 1/n grid (accuracies of n sets), so
+    there are many ties, as in a real search, and about 10 % are NaN (failed fits).
+    """
     reps = ["bhattacharyya", "bhattacharyya_moments", "bhattacharyya_count", "summary"]
     frames = [["given"], ["given", "axis"], ["object", "full", "given"]][seed % 3]
     params = [
         {"frame": str(rng.choice(frames)), "representation": str(rng.choice(reps)), "C": c}
-        for c in range(int(rng.integers(1, 30)))
+        for c in range(int(rng.integers(min_candidates, 30)))
     ]
     n = int(rng.choice([10, 30, 100, 300]))
-    # scores on a 1/n grid (accuracies of n sets): many ties, as in a real search
     means = rng.integers(int(0.5 * n), n + 1, size=len(params)) / n
     means[rng.random(len(params)) < 0.1] = np.nan
+    return params, means, n
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_selection_rule_matches_a_brute_force_reference(seed):
+    from skcontact.classifier import _select
+
+    params, means, n = _random_search(np.random.default_rng(seed), seed, min_candidates=1)
     assert _select(params, means, n) == _select_reference(params, means, n)
 
 
@@ -479,16 +487,7 @@ def _vote_reference(params, means, n):
 def test_vote_members_match_a_brute_force_reference(seed):
     from skcontact.classifier import _vote_members
 
-    rng = np.random.default_rng(100 + seed)
-    reps = ["bhattacharyya", "bhattacharyya_moments", "bhattacharyya_count", "summary"]
-    frames = [["given"], ["given", "axis"], ["object", "full", "given"]][seed % 3]
-    params = [
-        {"frame": str(rng.choice(frames)), "representation": str(rng.choice(reps)), "C": c}
-        for c in range(int(rng.integers(2, 30)))
-    ]
-    n = int(rng.choice([10, 30, 100, 300]))
-    means = rng.integers(int(0.5 * n), n + 1, size=len(params)) / n
-    means[rng.random(len(params)) < 0.1] = np.nan
+    params, means, n = _random_search(np.random.default_rng(100 + seed), seed, min_candidates=2)
     if np.all(np.isnan(means)):
         means[0] = 0.5
     assert _vote_members(params, means, n) == _vote_reference(params, means, n)
