@@ -329,7 +329,8 @@ def _vote_members(params, means, n_samples):
     Within each representation, :func:`_select` picks the candidate (its frame preference and
     one-standard-error rule included); the representations whose pick has a mean within
     ``_VOTE_SE_FACTOR`` binomial standard errors of the best pick's vote, in the order of
-    ``params``. A representation far behind the others would only dilute the vote.
+    ``params``. A representation far behind the others would only dilute the vote. Empty
+    when every candidate's score is NaN (the fit then keeps the rule's single choice).
     """
     picks = []
     for rep in dict.fromkeys(p["representation"] for p in params):
@@ -338,7 +339,7 @@ def _vote_members(params, means, n_samples):
             continue
         picks.append(int(idx[_select([params[i] for i in idx], means[idx], n_samples)]))
     if not picks:
-        return [int(_select(params, means, n_samples))]
+        return []
     scores = np.asarray(means)[picks]
     p = float(np.clip(scores.max(), 0.0, 1.0))
     tolerance = _VOTE_SE_FACTOR * np.sqrt(p * (1.0 - p) / n_samples)
